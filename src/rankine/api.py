@@ -1,0 +1,52 @@
+"""High-level entry: run a scene into an output directory (what ``rankine run`` calls)."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .io.output import standard_writers, write_static
+
+
+class OutputExistsError(ValueError):
+    pass
+
+
+def check_output_dir(out: Path, loaded, force: bool) -> None:
+    """Refuse to write a run into a directory that holds another scene's run (unless force)."""
+    sj = Path(out) / "scene.json"
+    if force or not sj.exists():
+        return
+    try:
+        old = json.loads(sj.read_text())
+    except (OSError, json.JSONDecodeError):
+        old = None
+    if old != loaded.scene.model_dump(mode="json"):
+        raise OutputExistsError(f"{out} already holds the output of a different scene; "
+                                "choose another -o directory or pass --force")
+
+
+def run_to_directory(scene, out, until=None, steps=None, callbacks=(), overrides=None, force=True,
+                     preview=True):
+    """Build ``scene`` (anything load_scene takes), run it, write frames, stats and a picture."""
+    from .scene.build import build
+    from .scene.load import LoadedScene, load_scene
+
+    loaded = scene if isinstance(scene, LoadedScene) else load_scene(scene, overrides)
+    out = Path(out)
+    check_output_dir(out, loaded, force)
+    if out.exists() and force:
+        for old in list((out / "frames").glob("particles_*")) + [out / "stats.csv"]:
+            if old.exists():
+                old.unlink()
+    sim = build(loaded)
+    write_static(out, sim)
+    if until is None and steps is None:
+        stop = loaded.scene.Configuration.stopAt
+        if stop is None or stop <= 0:
+            raise ValueError("no end time: give --until or --steps, or set Configuration.stopAt")
+        until = stop
+    sim.run(until=until, steps=steps, callbacks=[*standard_writers(out, sim), *callbacks])
+    if preview:
+        from .post.preview import write_preview
+        write_preview(out / "preview.png", sim)
+    return sim

@@ -1,0 +1,73 @@
+"""Boundary particles after Akinci et al. 2012.
+
+[AIA+12] N. Akinci, M. Ihmsen, G. Akinci, B. Solenthaler, M. Teschner, "Versatile rigid-fluid
+coupling for incompressible SPH", ACM TOG 31(4), 2012.
+
+Wall surfaces are sampled with particles about r apart. Each sample b gets the volume
+V_b = 1 / sum_k W(x_b - x_k) over the boundary samples k (self included) [AIA+12 eq. 4, with
+psi_b = rho0 V_b], which corrects for uneven sampling. Fluid particles see a sample as a particle
+of mass rho0 V_b that mirrors their own pressure (p_b/rho_b^2 = p_i/rho_i^2, counted once) and
+moves with the body's velocity v_b. The pair sums live in the solvers' kernels; this module owns
+the samples, their volumes and their search grid.
+"""
+from __future__ import annotations
+
+import numpy as np
+import quadrants as qd
+
+from ..kernels.cubic_spline import w
+from ..neighbors.grid import UniformGrid, _cell3, vec3, ivec3
+from ..particles.container import FieldSpec, ParticleSet
+
+
+@qd.kernel
+def _kernel_volume(n: qd.i32, xb: qd.template(), h: qd.f32, lo: vec3, inv_cell: qd.f32, dims: ivec3,
+                   start: qd.template(), order: qd.template(), vol: qd.template()):
+    # [AIA+12] eq. 4: V_b = 1 / sum_k W_bk over boundary samples (self term included)
+    h2 = h * h
+    for b in range(n):
+        xi = xb[b]
+        c = _cell3(xi, lo, inv_cell, dims)
+        s = 0.0
+        for gx in range(qd.max(c[0] - 1, 0), qd.min(c[0] + 2, dims[0])):
+            for gy in range(qd.max(c[1] - 1, 0), qd.min(c[1] + 2, dims[1])):
+                base = (gx * dims[1] + gy) * dims[2]
+                for k in range(start[base + qd.max(c[2] - 1, 0)], start[base + qd.min(c[2] + 1, dims[2] - 1) + 1]):
+                    d = xi - xb[order[k]]
+                    r2 = d.dot(d)
+                    if r2 < h2:
+                        s += w(qd.sqrt(r2), h)
+        vol[b] = 1.0 / s
+
+
+class Boundary:
+    """All boundary samples of a scene (static walls), their volumes and their grid."""
+
+    def __init__(self, points: np.ndarray, body: np.ndarray, h: float, lo, hi):
+        n = len(points)
+        self.set = ParticleSet(max(n, 1))
+        for spec in (FieldSpec("x", dim=3, persistent=True, export="position", owner="boundary", unit="m"),
+                     FieldSpec("v", dim=3, persistent=True, export="velocity", owner="boundary", unit="m/s"),
+                     FieldSpec("volume", persistent=True, export="volume", owner="boundary", unit="m^3"),
+                     FieldSpec("body", dtype="i32", persistent=True, export="body", owner="boundary")):
+            self.set.add_field(spec)
+        self.set.resize(n)
+        self.h = float(h)
+        self.grid = UniformGrid(lo, hi, h, max(n, 1))
+        if n:
+            self.set.set_numpy("x", points.astype(np.float32))
+            self.set.set_numpy("body", body.astype(np.int32))
+            self.update()
+
+    @property
+    def n(self) -> int:
+        return self.set.n
+
+    def update(self):
+        """Rebuild the grid and the volumes (after boundary samples moved)."""
+        if self.n == 0:
+            return
+        self.grid.build(self.n, self.set["x"])
+        lo, inv, dims = self.grid.args
+        _kernel_volume(self.n, self.set["x"], self.h, lo, inv, dims, self.grid.start, self.grid.order,
+                       self.set["volume"])

@@ -1,0 +1,139 @@
+"""Command line: thin; parses, calls the library, returns an exit code.
+
+  rankine run SCENE -o OUT [--until T] [--steps N] [--arch cpu|cuda] [--threads N]
+              [--set KEY=VALUE]... [--force] [--quiet] [--no-preview]
+  rankine scenes
+
+Exit codes: 0 success, 1 the simulation failed (instability), 2 bad input (scene, option, file).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise _UsageError(message)
+
+
+class _UsageError(Exception):
+    pass
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="rankine", description="SPH fluid simulator with the Rankine-vortex turbulence refinement")
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="run a scene file or built-in scene into an output directory")
+    r.add_argument("scene", help="scene file (.json, SPlisHSPlasH format or superset) or built-in scene name")
+    r.add_argument("-o", "--out", required=True, help="output directory")
+    r.add_argument("--until", type=float, help="simulated end time [s] (default: Configuration.stopAt)")
+    r.add_argument("--steps", type=int, help="number of steps to run")
+    r.add_argument("--arch", choices=["cpu", "cuda"], default="cpu", help="compute backend (default cpu)")
+    r.add_argument("--threads", type=int, default=None, help="CPU threads (default: all cores)")
+    r.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scene key, e.g. Configuration.particleRadius=0.03 (repeatable)")
+    r.add_argument("--force", action="store_true", help="overwrite an output directory of another scene")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--no-preview", action="store_true", help="skip preview.png")
+    sub.add_parser("scenes", help="list the built-in scenes")
+    return p
+
+
+class _Progress:
+    """tqdm over simulated time; in a non-TTY log it refreshes every 10 s instead of 0.1 s."""
+
+    def __init__(self, total_time, total_steps, stream):
+        from tqdm import tqdm
+
+        tty = stream.isatty()
+        self.by_steps = total_time is None
+        self.bar = tqdm(total=total_steps if self.by_steps else round(total_time, 6), file=stream,
+                        unit="step" if self.by_steps else "s", mininterval=0.1 if tty else 10.0,
+                        bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}<{remaining}{postfix}]",
+                        dynamic_ncols=tty)
+        self.t0 = time.perf_counter()
+
+    def on_step(self, sim, stats):
+        rate = sim.step_count / max(time.perf_counter() - self.t0, 1e-9)
+        self.bar.set_postfix_str(f"{rate:.1f} steps/s, {sim.fluid.n} particles, dt {sim.dt:.2e}", refresh=False)
+        self.bar.update(1 if self.by_steps else round(min(sim.t, self.bar.total) - self.bar.n, 6))
+
+    def on_end(self, sim):
+        self.bar.close()
+
+
+def _cmd_scenes() -> int:
+    import json
+
+    from .scene.load import builtin_scenes
+
+    for name, path in builtin_scenes().items():
+        try:
+            desc = json.loads(path.read_text()).get("description", "")
+        except Exception:
+            desc = ""
+        print(f"{name:20s} {desc}")
+    return 0
+
+
+def _cmd_run(a) -> int:
+    from . import backend
+    from .api import check_output_dir, run_to_directory
+    from .scene.load import load_scene
+
+    if a.until is not None and a.until <= 0:
+        raise _UsageError("--until must be positive")
+    if a.steps is not None and a.steps <= 0:
+        raise _UsageError("--steps must be positive")
+    loaded = load_scene(a.scene, a.overrides)
+    for w in loaded.warnings:
+        print(f"rankine: warning: {w}", file=sys.stderr)
+    check_output_dir(a.out, loaded, a.force)
+    backend.init(a.arch, threads=a.threads)
+    until, steps = a.until, a.steps
+    if until is None and steps is None:
+        stop = loaded.scene.Configuration.stopAt
+        if stop <= 0:
+            raise _UsageError(f"{a.scene}: no end time: give --until or --steps, or set Configuration.stopAt")
+        until = stop
+    cbs = [] if a.quiet else [_Progress(until if steps is None else None, steps, sys.stderr)]
+    t0 = time.perf_counter()
+    sim = run_to_directory(loaded, a.out, until=until, steps=steps, callbacks=cbs, force=True,
+                           preview=not a.no_preview)
+    wall = time.perf_counter() - t0
+    print(f"rankine: {sim.step_count} steps to t = {sim.t:.4g} s, {sim.fluid.n} particles, "
+          f"{wall:.1f} s wall; output in {a.out}")
+    return 0
+
+
+def main(argv=None) -> int:
+    from .api import OutputExistsError
+    from .backend import BackendError
+    from .scene.load import SceneError
+    from .sim.simulation import InstabilityError
+
+    try:
+        a = _parser().parse_args(argv)
+        if a.command == "scenes":
+            return _cmd_scenes()
+        return _cmd_run(a)
+    except SystemExit as exc:          # --help
+        return int(exc.code or 0)
+    except _UsageError as exc:
+        print(f"rankine: error: {exc}", file=sys.stderr)
+        return 2
+    except (SceneError, OutputExistsError, BackendError, ValueError) as exc:
+        print(f"rankine: error: {exc}", file=sys.stderr)
+        return 2
+    except InstabilityError as exc:
+        print(f"rankine: simulation failed: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("rankine: interrupted", file=sys.stderr)
+        return 130
+
+
+def main_entry():
+    sys.exit(main())

@@ -1,0 +1,26 @@
+"""Gravity: a_i = g (the stage that starts every step's non-pressure accelerations)."""
+from __future__ import annotations
+
+import quadrants as qd
+
+from ..neighbors.grid import vec3
+
+
+@qd.kernel
+def _kernel_set_acceleration(n: qd.i32, a: qd.template(), g: vec3):
+    for i in range(n):
+        a[i] = g
+
+
+class Gravity:
+    name = "gravity"
+    writes = "acceleration"
+
+    def __init__(self, g):
+        self.g = vec3(*[float(c) for c in g])
+
+    def declare(self, fluid):
+        pass
+
+    def apply(self, sim):
+        _kernel_set_acceleration(sim.fluid.n, sim.fluid["a"], self.g)

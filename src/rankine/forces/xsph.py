@@ -1,0 +1,47 @@
+"""XSPH velocity smoothing.
+
+[Mon89] J. J. Monaghan, "On the problem of penetration in particle methods", J. Comput. Phys. 82
+(1989): v_i <- v_i + c sum_j (m_j/rho_j) (v_j - v_i) W_ij, written (as SPlisHSPlasH does) as the
+acceleration a_i += (c/dt) sum_j ..., plus a boundary part with coefficient c_b and rho0 V_b / rho_i.
+"""
+from __future__ import annotations
+
+import quadrants as qd
+
+from ..kernels.cubic_spline import w
+
+
+@qd.kernel
+def _kernel_xsph(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), rho: qd.template(),
+                 nbr: qd.template(), cnt: qd.template(), xb: qd.template(), vb: qd.template(), vol: qd.template(),
+                 nbrb: qd.template(), cntb: qd.template(), h: qd.f32, rho0: qd.f32, c: qd.f32, cb: qd.f32,
+                 dt: qd.f32, a: qd.template()):
+    for i in range(n):
+        xi = x[i]
+        vi = v[i]
+        acc = qd.Vector([0.0, 0.0, 0.0])
+        for k in range(cnt[i]):
+            j = nbr[i, k]
+            acc += c * (m[j] / rho[j]) * (v[j] - vi) * w((xi - x[j]).norm(), h)
+        if cb > 0.0:
+            for k in range(cntb[i]):
+                b = nbrb[i, k]
+                acc += cb * (rho0 * vol[b] / rho[i]) * (vb[b] - vi) * w((xi - xb[b]).norm(), h)
+        a[i] += acc / dt
+
+
+class XSPH:
+    name = "xsph"
+    writes = "acceleration"
+
+    def __init__(self, c: float, c_boundary: float):
+        self.c = float(c)
+        self.cb = float(c_boundary)
+
+    def declare(self, fluid):
+        pass
+
+    def apply(self, sim):
+        f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
+        _kernel_xsph(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, b["x"], b["v"], b["volume"],
+                     nb.fb.nbr, nb.fb.cnt, sim.h, sim.rho0, self.c, self.cb, sim.dt, f["a"])

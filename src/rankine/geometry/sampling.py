@@ -1,0 +1,96 @@
+"""Sampling of fluid volumes (lattice of spacing 2r) and of boundary surfaces (spacing about r)."""
+from __future__ import annotations
+
+import numpy as np
+
+
+def rotation_matrix(axis, angle: float) -> np.ndarray:
+    """Rodrigues rotation about ``axis`` by ``angle`` radians."""
+    a = np.asarray(axis, dtype=np.float64)
+    nrm = np.linalg.norm(a)
+    if nrm == 0 or angle == 0:
+        return np.eye(3)
+    a = a / nrm
+    k = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
+
+
+def lattice_box(lo, hi, spacing: float) -> np.ndarray:
+    """Cubic lattice of the given spacing filling the box [lo, hi], centred in it.
+
+    Along each axis n = floor(extent / spacing) sites (at least one) are placed at spacing, the
+    whole lattice centred in the box; for a box whose extent is a multiple of the spacing the
+    outer sites sit spacing/2 inside the faces (the particle 'cells' tile the box exactly).
+    """
+    lo = np.asarray(lo, dtype=np.float64)
+    hi = np.asarray(hi, dtype=np.float64)
+    ext = hi - lo
+    if np.any(ext < 0):
+        raise ValueError(f"box end {hi.tolist()} lies below its start {lo.tolist()}")
+    n = np.maximum(np.floor(ext / spacing + 1e-6).astype(np.int64), 1)
+    off = lo + 0.5 * (ext - (n - 1) * spacing)
+    axes = [off[k] + spacing * np.arange(n[k]) for k in range(3)]
+    g = np.meshgrid(*axes, indexing="ij")
+    return np.stack([a.ravel() for a in g], axis=1)
+
+
+def sample_surface(vertices: np.ndarray, faces: np.ndarray, spacing: float) -> np.ndarray:
+    """Points on a triangle mesh's surface at about ``spacing`` apart.
+
+    Coplanar, edge-connected triangles are grouped into planar facets; each facet gets a square
+    lattice whose step divides the facet's extent exactly, so rectangular faces are sampled
+    edge to edge (corners included) with no gaps. Points closer than half a spacing (shared
+    edges between facets) are merged.
+    """
+    import trimesh
+    from scipy.spatial import cKDTree
+
+    mesh = trimesh.Trimesh(vertices=vertices, faces=faces, process=True)
+    groups = [list(f) for f in mesh.facets]
+    grouped = np.zeros(len(mesh.faces), dtype=bool)
+    for g in groups:
+        grouped[g] = True
+    groups += [[k] for k in np.nonzero(~grouped)[0]]
+    pts = []
+    for g in groups:
+        tri = mesh.triangles[g]                       # (t, 3, 3)
+        nrm = mesh.face_normals[g[0]]
+        e = tri[0, 1] - tri[0, 0]
+        u = e / np.linalg.norm(e)
+        v = np.cross(nrm, u)
+        o = tri[0, 0]
+        uv = np.stack([(tri - o) @ u, (tri - o) @ v], axis=-1)   # (t, 3, 2)
+        lo = uv.reshape(-1, 2).min(axis=0)
+        hi = uv.reshape(-1, 2).max(axis=0)
+        ext = hi - lo
+        n = np.maximum(np.ceil(ext / spacing - 1e-6).astype(np.int64), 1)
+        step = np.where(ext > 0, ext / n, spacing)
+        gu = lo[0] + step[0] * np.arange(n[0] + 1)
+        gv = lo[1] + step[1] * np.arange(n[1] + 1)
+        P = np.stack(np.meshgrid(gu, gv, indexing="ij"), axis=-1).reshape(-1, 2)
+        inside = np.zeros(len(P), dtype=bool)
+        tol = 1e-6 * max(float(ext.max()), spacing)
+        for t in uv:
+            a, b, c = t
+            d = (b[1] - c[1]) * (a[0] - c[0]) + (c[0] - b[0]) * (a[1] - c[1])
+            if abs(d) < 1e-30:
+                continue
+            l1 = ((b[1] - c[1]) * (P[:, 0] - c[0]) + (c[0] - b[0]) * (P[:, 1] - c[1])) / d
+            l2 = ((c[1] - a[1]) * (P[:, 0] - c[0]) + (a[0] - c[0]) * (P[:, 1] - c[1])) / d
+            l3 = 1 - l1 - l2
+            edge = tol / max(np.linalg.norm(b - a), np.linalg.norm(c - b), np.linalg.norm(a - c))
+            inside |= (l1 >= -edge) & (l2 >= -edge) & (l3 >= -edge)
+        Q = P[inside]
+        pts.append(o + Q[:, :1] * u + Q[:, 1:2] * v)
+    pts = np.concatenate(pts) if pts else np.zeros((0, 3))
+    if len(pts) == 0:
+        return pts
+    tree = cKDTree(pts)
+    pairs = tree.query_pairs(0.5 * spacing, output_type="ndarray")
+    drop = np.zeros(len(pts), dtype=bool)
+    if len(pairs):
+        # keep the lower index of each close pair (greedy, in index order)
+        for a, b in pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]:
+            if not drop[a]:
+                drop[b] = True
+    return pts[~drop]

@@ -1,0 +1,65 @@
+"""Cubic spline kernel in 3-D with support radius h (h = 4 r_particle).
+
+[Mon92] J. J. Monaghan, "Smoothed particle hydrodynamics", ARAA 30 (1992), in the support-radius
+form used by SPlisHSPlasH (``CubicKernel`` in SPHKernels.h): q = r / h,
+W(q) = k (6q^3 - 6q^2 + 1) for q <= 1/2, 2k (1-q)^3 for q <= 1, k = 8 / (pi h^3).
+
+Both quadrants functions (used inside kernels) and numpy twins (for tests and references) live
+here; they implement the same formula and are tested against each other.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import quadrants as qd
+
+PI = math.pi
+
+
+@qd.func
+def w(r: qd.f32, h: qd.f32) -> qd.f32:
+    q = r / h
+    k = 8.0 / (PI * h * h * h)
+    res = 0.0
+    if q <= 0.5:
+        res = k * (6.0 * q * q * q - 6.0 * q * q + 1.0)
+    elif q <= 1.0:
+        t = 1.0 - q
+        res = k * 2.0 * t * t * t
+    return res
+
+
+@qd.func
+def grad_w(rij, r: qd.f32, h: qd.f32):
+    """grad_{x_i} W(x_i - x_j): rij = x_i - x_j, r = |rij|."""
+    q = r / h
+    l = 48.0 / (PI * h * h * h)
+    f = 0.0
+    if r > 1.0e-9 and q <= 1.0:
+        if q <= 0.5:
+            f = l * q * (3.0 * q - 2.0)
+        else:
+            t = 1.0 - q
+            f = -l * t * t
+        f = f / (r * h)
+    return f * rij
+
+
+def w_np(r, h):
+    r = np.asarray(r, dtype=np.float64)
+    q = r / h
+    k = 8.0 / (PI * h ** 3)
+    return np.where(q <= 0.5, k * (6 * q ** 3 - 6 * q ** 2 + 1), np.where(q <= 1.0, 2 * k * (1 - q) ** 3, 0.0))
+
+
+def grad_w_np(rij, h):
+    """rij: (..., 3) array of x_i - x_j."""
+    rij = np.asarray(rij, dtype=np.float64)
+    r = np.linalg.norm(rij, axis=-1)
+    q = r / h
+    l = 48.0 / (PI * h ** 3)
+    f = np.where(q <= 0.5, l * q * (3 * q - 2), -l * (1 - q) ** 2)
+    ok = (r > 1e-9) & (q <= 1.0)
+    f = np.where(ok, f / np.where(ok, r * h, 1.0), 0.0)
+    return f[..., None] * rij

@@ -1,0 +1,27 @@
+"""The per-step neighbourhood: fluid grid, fluid-fluid and fluid-boundary lists, periodic re-sort."""
+from __future__ import annotations
+
+from .grid import NeighborList, UniformGrid
+
+
+class NeighborSearch:
+    def __init__(self, lo, hi, h: float, capacity: int, sort_interval: int = 25):
+        self.grid = UniformGrid(lo, hi, h, capacity)
+        self.ff = NeighborList(capacity, 64)
+        self.fb = NeighborList(capacity, 64)
+        self.sort_interval = int(sort_interval)
+        self._steps = 0
+
+    def update(self, fluid, boundary):
+        """Re-sort the fluid by cell every sort_interval steps, then rebuild both lists."""
+        n = fluid.n
+        self.grid.build(n, fluid["x"])
+        if self._steps % self.sort_interval == 0:
+            fluid.permute(self.grid.order)
+            self.grid.build(n, fluid["x"])
+        self._steps += 1
+        self.ff.build(n, fluid["x"], fluid["x"], self.grid, same=True)
+        if boundary.n:
+            self.fb.build(n, fluid["x"], boundary.set["x"], boundary.grid, same=False)
+        else:
+            self.fb.cnt.fill(0)

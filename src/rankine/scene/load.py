@@ -1,0 +1,243 @@
+"""Reading scene files: JSON (SPlisHSPlasH-compatible), built-in scenes, ``--set`` overrides.
+
+Every problem is a ``SceneError`` whose message names the file, the key path and what was found;
+problems that do not stop a run (ignored keys, substituted methods) are collected as warnings.
+"""
+from __future__ import annotations
+
+import copy
+import json
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, Iterable
+
+from pydantic import ValidationError
+
+from .schema import Scene
+
+
+class SceneError(ValueError):
+    """A scene that cannot be run, with a message for people."""
+
+
+# SPlisHSPlasH keys that mean something there but nothing (yet) here; accepted without warning.
+KNOWN_IGNORED = {
+    "Configuration": {"numberOfStepsPerRenderUpdate", "velocityUpdateMethod", "stiffness", "exponent",
+                      "enableZSort", "enableRigidBodyExport", "enableRigidBodyVTKExport", "enableStateExport",
+                      "stateExportFPS", "renderWalls", "cameraPosition", "cameraLookat", "pause", "pauseAt",
+                      "enableAsyncExport", "enableObjectSplitting", "sim2D", "dataExportFPS", "IISPH", "WCSPH"},
+    "Materials": {"colorMapType", "colorField", "renderMinValue", "renderMaxValue", "maxEmitterParticles",
+                  "emitterReuseParticles", "emitterBoxMin", "emitterBoxMax", "surfaceTensionMethod",
+                  "elasticityMethod", "dragMethod", "Standard viscosity"},
+    "RigidBodies": {"color", "mapThickness", "mapResolution", "samplingMode", "friction", "restitution",
+                    "density", "id", "invertSDF", "isStatic"},
+    "FluidBlocks": {"visMesh", "mode"},
+    "": {"Simulation", "cameraPosition", "cameraLookat", "description"},
+}
+# flat solver keys that SPlisHSPlasH puts straight into Configuration
+FLAT_DFSPH = {"minIterations", "maxIterations", "maxError", "maxIterationsV", "maxErrorV", "enableDivergenceSolver"}
+
+
+@dataclass
+class LoadedScene:
+    scene: Scene
+    base_dir: Path
+    source: str
+    warnings: list[str] = field(default_factory=list)
+    raw: dict = field(default_factory=dict)
+
+
+def builtin_dir() -> Path:
+    return Path(str(resources.files("rankine") / "scenes"))
+
+
+def builtin_scenes() -> dict[str, Path]:
+    return {p.stem: p for p in sorted(builtin_dir().glob("*.json"))}
+
+
+def read_json(path: Path) -> dict:
+    try:
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise SceneError(f"{path}: cannot read scene file ({exc.strerror})") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise SceneError(f"{path}: line {exc.lineno}, column {exc.colno}: not valid JSON ({exc.msg})") from None
+    if not isinstance(data, dict):
+        raise SceneError(f"{path}: a scene file must hold a JSON object, found {type(data).__name__}")
+    return data
+
+
+def parse_value(text: str) -> Any:
+    """A --set value: JSON if it parses (numbers, lists, true/false), else the plain string."""
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        return text
+
+
+def apply_override(data: dict, key: str, value: Any) -> None:
+    """Set ``Configuration.particleRadius`` or ``FluidBlocks.0.end`` style paths in place."""
+    parts = key.split(".")
+    if not key or any(p == "" for p in parts):
+        raise SceneError(f"--set {key}: not a key path (use Block.key or Block.index.key)")
+    node: Any = data
+    for depth, p in enumerate(parts):
+        last = depth == len(parts) - 1
+        where = ".".join(parts[: depth + 1])
+        if isinstance(node, list):
+            if not p.isdigit() or int(p) >= len(node):
+                raise SceneError(f"--set {key}: {where} is not an index of a list of {len(node)}")
+            if last:
+                node[int(p)] = value
+            else:
+                node = node[int(p)]
+        elif isinstance(node, dict):
+            if last:
+                node[p] = value
+            else:
+                if p not in node:
+                    node[p] = {}
+                node = node[p]
+        else:
+            raise SceneError(f"--set {key}: {'.'.join(parts[:depth])} is a value, not a block")
+
+
+def parse_overrides(items: Iterable[str] | dict | None) -> list[tuple[str, Any]]:
+    if not items:
+        return []
+    if isinstance(items, dict):
+        return list(items.items())
+    out = []
+    for it in items:
+        if "=" not in it:
+            raise SceneError(f"--set {it!r}: expected KEY=VALUE, e.g. Configuration.particleRadius=0.03")
+        k, v = it.split("=", 1)
+        out.append((k.strip(), parse_value(v.strip())))
+    return out
+
+
+def _normalise(data: dict, warnings: list[str]) -> dict:
+    data = copy.deepcopy(data)
+    cfg = data.get("Configuration")
+    if isinstance(cfg, dict):
+        flat = {k: cfg.pop(k) for k in list(cfg) if k in FLAT_DFSPH}
+        if flat:
+            block = cfg.setdefault("DFSPH", {})
+            if isinstance(block, dict):
+                for k, v in flat.items():
+                    block.setdefault(k, v)
+        rho0 = cfg.get("density0")
+        if rho0 is not None and isinstance(data.get("Materials"), list):
+            for m in data["Materials"]:
+                if isinstance(m, dict):
+                    m.setdefault("density0", rho0)
+    mats = data.get("Materials")
+    if isinstance(mats, list):
+        for m in mats:
+            block = m.get("Standard viscosity") if isinstance(m, dict) else None
+            if isinstance(block, dict):
+                for k in ("viscosity", "viscosityBoundary"):
+                    if k in block:
+                        m.setdefault(k, block[k])
+    return data
+
+
+def _format_validation(exc: ValidationError, source: str) -> str:
+    lines = []
+    for e in exc.errors():
+        loc = ".".join(str(p) for p in e["loc"]) or "(top level)"
+        msg = e["msg"].removeprefix("Value error, ")
+        found = e.get("input")
+        shown = "" if isinstance(found, (dict, list)) and len(json.dumps(found, default=str)) > 60 else f" (found {json.dumps(found, default=str)})"
+        if e["type"] == "missing":
+            shown = ""
+        lines.append(f"{source}: {loc}: {msg}{shown}")
+    return "\n".join(lines)
+
+
+def _unknown_keys(model, path: str, section: str, out: list[str]):
+    """Warn about keys no model field or KNOWN_IGNORED entry explains."""
+    from pydantic import BaseModel
+
+    ignored = KNOWN_IGNORED.get(section, set())
+    for k in getattr(model, "model_extra", None) or {}:
+        if k not in ignored:
+            out.append(f"unknown key {path + '.' if path else ''}{k} (ignored)")
+    for name in type(model).model_fields:
+        val = getattr(model, name)
+        sub = f"{path}.{name}" if path else name
+        items = list(enumerate(val)) if isinstance(val, list) else [(None, val)]
+        for i, item in items:
+            if isinstance(item, BaseModel):
+                _unknown_keys(item, sub if i is None else f"{sub}.{i}", name, out)
+
+
+def _unsupported(scene: Scene, source: str, warnings: list[str]):
+    from .. import registry
+
+    cfg = scene.Configuration
+    if cfg.simulationMethod not in registry.names("pressure"):
+        raise SceneError(f"{source}: Configuration.simulationMethod: {cfg.simulationMethod!r} is not supported; "
+                         f"available: {', '.join(registry.names('pressure'))}")
+    if cfg.boundaryHandlingMethod != "akinci2012":
+        warnings.append(f"Configuration.boundaryHandlingMethod {cfg.boundaryHandlingMethod!r} is not implemented; "
+                        "walls are sampled with Akinci et al. 2012 boundary particles instead")
+    if (cfg.model_extra or {}).get("sim2D"):
+        raise SceneError(f"{source}: Configuration.sim2D: 2-D simulation is not supported")
+    if cfg.cflMethod == 2:
+        warnings.append("Configuration.cflMethod 2: the iteration-count part is not implemented; plain CFL (1) is used")
+    for name in ("FluidModels", "Emitters", "AnimationFields", "TargetVelocityMotorHingeJoints"):
+        if getattr(scene, name):
+            raise SceneError(f"{source}: {name}: not supported yet in this version of rankine")
+    for i, m in enumerate(scene.Materials):
+        if m.viscosityMethod not in ("none", "standard", "xsph"):
+            raise SceneError(f"{source}: Materials.{i}.viscosityMethod: {m.viscosityMethod!r} is not supported; "
+                             "available: 0 'none', 1 'standard', 2 'xsph'")
+        if m.vorticityMethod != "none":
+            raise SceneError(f"{source}: Materials.{i}.vorticityMethod: {m.vorticityMethod!r} is not supported yet")
+        for k in ("surfaceTensionMethod", "elasticityMethod", "dragMethod"):
+            if (m.model_extra or {}).get(k, 0) not in (0, None, "none"):
+                raise SceneError(f"{source}: Materials.{i}.{k}: not supported")
+    ids = {b.id for b in scene.FluidBlocks}
+    if len(ids) > 1:
+        raise SceneError(f"{source}: FluidBlocks: several fluid phases ({', '.join(sorted(ids))}) are not supported; "
+                         "give every block the same id")
+    for i, b in enumerate(scene.FluidBlocks):
+        if b.denseMode != 0:
+            warnings.append(f"FluidBlocks.{i}.denseMode {b.denseMode} is sampled as the regular lattice (0)")
+    for i, rb in enumerate(scene.RigidBodies):
+        if rb.isDynamic:
+            raise SceneError(f"{source}: RigidBodies.{i}.isDynamic: dynamic (two-way coupled) rigid bodies are not supported")
+        if rb.isAnimated:
+            raise SceneError(f"{source}: RigidBodies.{i}.isAnimated: animated bodies are not supported yet")
+    if not scene.FluidBlocks:
+        raise SceneError(f"{source}: FluidBlocks: the scene has no fluid")
+
+
+def load_scene(source: str | Path | dict, overrides: Iterable[str] | dict | None = None) -> LoadedScene:
+    """Load a scene from a file path, a built-in scene name or a dict, with overrides applied."""
+    if isinstance(source, dict):
+        data, base, name = copy.deepcopy(source), Path.cwd(), "<scene>"
+    else:
+        p = Path(source)
+        builtins = builtin_scenes()
+        if not p.exists() and str(source) in builtins:
+            p = builtins[str(source)]
+        elif not p.exists():
+            raise SceneError(f"{source}: no such scene file, and not a built-in scene "
+                             f"(built-in: {', '.join(builtins)})")
+        data, base, name = read_json(p), p.resolve().parent, str(p)
+    for k, v in parse_overrides(overrides):
+        apply_override(data, k, v)
+    warnings: list[str] = []
+    norm = _normalise(data, warnings)
+    try:
+        scene = Scene.model_validate(norm)
+    except ValidationError as exc:
+        raise SceneError(_format_validation(exc, name)) from None
+    _unknown_keys(scene, "", "", warnings)
+    _unsupported(scene, name, warnings)
+    return LoadedScene(scene=scene, base_dir=base, source=name, warnings=warnings, raw=data)

@@ -1,0 +1,172 @@
+"""The scene format: a superset of SPlisHSPlasH's JSON scene files, validated with pydantic.
+
+Units are SI throughout (m, s, kg, m^2/s). Field names are SPlisHSPlasH's, so its scene files load
+as they are; where SPlisHSPlasH uses integer ids (``simulationMethod``, ``viscosityMethod``,
+``boundaryHandlingMethod``) the readable names are accepted too and ids are mapped to names here,
+at the edge. Defaults are SPlisHSPlasH's unless a comment says otherwise.
+"""
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+
+SIMULATION_METHODS = {0: "wcsph", 1: "pcisph", 2: "pbf", 3: "iisph", 4: "dfsph", 5: "pf", 6: "icsph"}
+BOUNDARY_METHODS = {0: "akinci2012", 1: "density_maps", 2: "volume_maps"}
+VISCOSITY_METHODS = {0: "none", 1: "standard", 2: "xsph", 3: "bender2017", 4: "peer2015",
+                     5: "peer2016", 6: "takahashi2015", 7: "weiler2018"}
+VORTICITY_METHODS = {0: "none", 1: "micropolar", 2: "vorticity_confinement", 3: "vorticity_refinement"}
+
+
+def _method_name(value: Any, table: dict[int, str], key: str) -> str:
+    names = set(table.values())
+    if isinstance(value, bool):
+        raise ValueError(f"{key} must be an id or a name, got {value!r}")
+    if isinstance(value, (int, float)) and float(value).is_integer() and int(value) in table:
+        return table[int(value)]
+    if isinstance(value, str) and value.lower() in names:
+        return value.lower()
+    choices = ", ".join(f"{k} / {v!r}" for k, v in table.items())
+    raise ValueError(f"unknown {key} {value!r}; known: {choices}")
+
+
+class _Block(BaseModel):
+    model_config = ConfigDict(extra="allow", populate_by_name=True)
+
+
+class DFSPHParams(_Block):
+    """[BK15] DFSPH solver settings; errors in percent of rho0."""
+    minIterations: int = Field(2, ge=0, description="minimum density-solve iterations")
+    maxIterations: int = Field(100, ge=1, description="maximum density-solve iterations")
+    maxError: float = Field(0.01, gt=0, description="average density error to stop at [% of rho0]")
+    maxIterationsV: int = Field(100, ge=1, description="maximum divergence-solve iterations")
+    maxErrorV: float = Field(0.1, gt=0, description="average divergence error to stop at [% of rho0 per second... per dt]")
+    enableDivergenceSolver: bool = True
+
+
+class ConfigBlock(_Block):
+    particleRadius: float = Field(0.025, gt=0, description="particle radius r [m]; spacing 2r, support 4r")
+    timeStepSize: float = Field(0.001, gt=0, description="(initial) time step [s]")
+    gravitation: Vec3 = Field(default_factory=lambda: [0.0, -9.81, 0.0], description="[m/s^2]")
+    simulationMethod: str = Field("dfsph", description="pressure solver: 4/'dfsph' (3 'iisph', 0 'wcsph' later)")
+    boundaryHandlingMethod: str = Field("volume_maps", description="0 'akinci2012' (the only one implemented)")
+    cflMethod: Literal[0, 1, 2] = Field(1, description="0 fixed dt, 1 CFL, 2 CFL (iteration-based part not implemented)")
+    cflFactor: float = Field(0.5, gt=0)
+    cflMinTimeStepSize: float = Field(0.0001, gt=0, description="[s]")
+    cflMaxTimeStepSize: float = Field(0.005, gt=0, description="[s]")
+    stopAt: float = Field(-1.0, description="simulated end time [s]; -1 = until told (--until/--steps)")
+    dataExportFPS: float = Field(25.0, gt=0, description="frames per simulated second")
+    particleAttributes: str = Field("velocity;density", description="';'-separated arrays for BGEO/PLY (vtu has all)")
+    enableVTKExport: bool = Field(True, description="frames/particles_NNNNN.vtu (rankine default: on)")
+    enablePartioExport: bool = Field(False, description="frames/particles_NNNNN.bgeo (classic BGEO)")
+    enablePLYExport: bool = Field(False, description="frames/particles_NNNNN.ply (rankine key)")
+    density0: float | None = Field(None, gt=0, description="rest density [kg/m^3] (older files put it here)")
+    sortInterval: int = Field(25, ge=1, description="re-sort particles by grid cell every N steps (rankine key)")
+    domain: list[Vec3] | None = Field(None, description="[[xmin,ymin,zmin],[xmax,ymax,zmax]] search domain [m] (rankine key; default: bounds of the scene + margin)")
+    DFSPH: DFSPHParams = Field(default_factory=DFSPHParams)
+
+    @field_validator("simulationMethod", mode="before")
+    @classmethod
+    def _sim(cls, v):
+        return _method_name(v, SIMULATION_METHODS, "simulationMethod")
+
+    @field_validator("boundaryHandlingMethod", mode="before")
+    @classmethod
+    def _bnd(cls, v):
+        return _method_name(v, BOUNDARY_METHODS, "boundaryHandlingMethod")
+
+    @field_validator("domain")
+    @classmethod
+    def _domain(cls, v):
+        if v is not None:
+            if len(v) != 2 or any(v[1][k] <= v[0][k] for k in range(3)):
+                raise ValueError("domain must be [[xmin,ymin,zmin],[xmax,ymax,zmax]] with max > min")
+        return v
+
+    @model_validator(mode="after")
+    def _cfl(self):
+        if self.cflMinTimeStepSize > self.cflMaxTimeStepSize:
+            raise ValueError("cflMinTimeStepSize is larger than cflMaxTimeStepSize")
+        return self
+
+
+class Material(_Block):
+    id: str = "Fluid"
+    density0: float = Field(1000.0, gt=0, description="rest density [kg/m^3]")
+    viscosityMethod: str = Field("standard", description="0 'none', 1 'standard', 2 'xsph'")
+    viscosity: float = Field(0.01, ge=0, description="kinematic viscosity [m^2/s] (standard) or XSPH coefficient [-]")
+    viscosityBoundary: float = Field(0.0, ge=0, description="kinematic viscosity against boundaries [m^2/s]")
+    xsph: float = Field(0.0, ge=0, le=1, description="XSPH velocity smoothing coefficient [-], in addition to the viscosity method (rankine key)")
+    xsphBoundary: float = Field(0.0, ge=0, le=1, description="XSPH coefficient against boundaries [-] (rankine key)")
+    vorticityMethod: str = Field("none", description="turbulence model; none implemented in this version")
+
+    @field_validator("viscosityMethod", mode="before")
+    @classmethod
+    def _visc(cls, v):
+        return _method_name(v, VISCOSITY_METHODS, "viscosityMethod")
+
+    @field_validator("vorticityMethod", mode="before")
+    @classmethod
+    def _vort(cls, v):
+        return _method_name(v, VORTICITY_METHODS, "vorticityMethod")
+
+
+class FluidBlock(_Block):
+    id: str = "Fluid"
+    denseMode: int = Field(0, ge=0, le=2, description="0 regular lattice of spacing 2r (1, 2 are sampled as 0)")
+    start: Vec3 = Field(description="box corner [m]")
+    end: Vec3 = Field(description="opposite box corner [m]")
+    translation: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="[m]")
+    scale: Vec3 = Field(default_factory=lambda: [1.0, 1.0, 1.0])
+    initialVelocity: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="[m/s]")
+    initialAngularVelocity: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="[rad/s] about the block centre")
+
+    @model_validator(mode="after")
+    def _box(self):
+        if any(e < s for s, e in zip(self.start, self.end)):
+            raise ValueError(f"end {self.end} lies below start {self.start} in some coordinate")
+        if any(s <= 0 for s in self.scale):
+            raise ValueError("scale must be positive")
+        return self
+
+
+class RigidBody(_Block):
+    geometryFile: str | None = Field(None, description="OBJ/PLY/STL path, relative to the scene file")
+    shape: Literal["box"] | None = Field(None, description="rankine key: 'box' = the unit box [-0.5,0.5]^3 (instead of geometryFile)")
+    translation: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="[m]")
+    rotationAxis: Vec3 = Field(default_factory=lambda: [1.0, 0.0, 0.0])
+    rotationAngle: float = Field(0.0, description="[rad]")
+    scale: Vec3 = Field(default_factory=lambda: [1.0, 1.0, 1.0])
+    isDynamic: bool = False
+    isAnimated: bool = False
+    isWall: bool = False
+    mapInvert: bool = False
+    samplingSpacing: float | None = Field(None, gt=0, description="boundary sample spacing [m] (rankine key; default r)")
+    boundaryOffset: float | None = Field(None, ge=0, description="samples sit this far behind the surface, into the solid [m] (rankine key; default 1.2 r for walls, 0 for obstacles)")
+
+    @model_validator(mode="after")
+    def _geom(self):
+        if (self.geometryFile is None) == (self.shape is None):
+            raise ValueError("give exactly one of geometryFile or shape")
+        if any(s == 0 for s in self.scale):
+            raise ValueError("scale must be non-zero")
+        return self
+
+
+class Scene(_Block):
+    Configuration: ConfigBlock = Field(default_factory=ConfigBlock)
+    Materials: list[Material] = Field(default_factory=list)
+    FluidBlocks: list[FluidBlock] = Field(default_factory=list)
+    RigidBodies: list[RigidBody] = Field(default_factory=list)
+    FluidModels: list[dict] = Field(default_factory=list)
+    Emitters: list[dict] = Field(default_factory=list)
+    AnimationFields: list[dict] = Field(default_factory=list)
+    TargetVelocityMotorHingeJoints: list[dict] = Field(default_factory=list)
+
+    def material(self, mid: str) -> Material:
+        for m in self.Materials:
+            if m.id == mid:
+                return m
+        return Material(id=mid)

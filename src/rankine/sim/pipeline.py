@@ -1,0 +1,65 @@
+"""The one fixed step skeleton. Solvers and models fill its hooks; none rewrites it.
+
+  neighbours -> density -> pressure.pre_forces (DFSPH: divergence solve) -> non-pressure stages
+  (gravity first, then the scene's models in order; each writes acceleration or velocity) ->
+  time step (CFL) -> predict velocity (v += dt a) -> pressure.solve -> advect (x += dt v) -> time
+
+Every stage is timed by name; the timings go into the step's stats as ``ms_<stage>``.
+"""
+from __future__ import annotations
+
+import time
+
+from ..pressure.density import compute_density
+from .timestep import _kernel_advect, _kernel_predict
+
+
+
+def stage_names(sim) -> list[str]:
+    return ["neighbors", "density", "pre_forces", *[s.name for s in sim.stages], "timestep", "pressure", "advect"]
+
+
+class _Timer:
+    def __init__(self, sync):
+        self.ms: dict[str, float] = {}
+        self.sync = sync
+
+    def __call__(self, name):
+        return _Span(self, name)
+
+
+class _Span:
+    def __init__(self, timer, name):
+        self.t, self.name = timer, name
+
+    def __enter__(self):
+        self.t0 = time.perf_counter()
+
+    def __exit__(self, *exc):
+        self.t.sync()
+        self.t.ms[self.name] = self.t.ms.get(self.name, 0.0) + (time.perf_counter() - self.t0) * 1e3
+
+
+def step(sim) -> dict:
+    """Advance ``sim`` by one time step; returns the timings in ms by stage."""
+    timer = _Timer(sim.sync)
+    f = sim.fluid
+    with timer("neighbors"):
+        sim.neighbors.update(f, sim.boundary)
+    with timer("density"):
+        compute_density(sim)
+    with timer("pre_forces"):
+        sim.solver.pre_forces(sim)
+    for stage in sim.stages:
+        with timer(stage.name):
+            stage.apply(sim)
+    with timer("timestep"):
+        sim.dt = sim.timestep.next_dt(sim)
+        _kernel_predict(f.n, f["v"], f["a"], sim.dt)
+    with timer("pressure"):
+        sim.solver.solve(sim)
+    with timer("advect"):
+        _kernel_advect(f.n, f["x"], f["v"], sim.dt)
+    sim.t += sim.dt
+    sim.step_count += 1
+    return timer.ms

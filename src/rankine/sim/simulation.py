@@ -1,0 +1,153 @@
+"""The Simulation: state, the step skeleton, and a run loop with callbacks.
+
+Nothing here parses arguments or prints: callbacks (writers, progress bars, checkpoints) see each
+step's stats and decide what to do. Two Simulations can live in one process (they share only the
+quadrants backend).
+"""
+from __future__ import annotations
+
+import math
+import time
+from typing import Iterable
+
+import numpy as np
+
+from .. import backend
+from ..boundary.akinci2012 import Boundary
+from ..diagnostics.energy import energies
+from ..neighbors.search import NeighborSearch
+from ..particles.container import FieldSpec, ParticleSet
+from . import pipeline
+from .timestep import TimeStepper
+
+STATS_COLUMNS = ["step", "time", "dt", "n_fluid", "kinetic_energy", "potential_energy", "density_error_avg",
+                 "density_error_max", "pressure_iterations", "divergence_iterations", "divergence_error",
+                 "max_speed", "step_ms"]
+
+
+class InstabilityError(RuntimeError):
+    """The simulation produced non-finite or runaway values."""
+
+
+CORE_FIELDS = (
+    FieldSpec("x", dim=3, persistent=True, export=None, unit="m", doc="position"),
+    FieldSpec("v", dim=3, persistent=True, export="velocity", unit="m/s", doc="velocity"),
+    FieldSpec("a", dim=3, unit="m/s^2", doc="non-pressure acceleration"),
+    FieldSpec("m", persistent=True, unit="kg", doc="mass"),
+    FieldSpec("rho", export="density", unit="kg/m^3", doc="SPH density"),
+    FieldSpec("p", export="pressure", unit="Pa", doc="pressure of the density solve"),
+    FieldSpec("id", dtype="i32", persistent=True, export="id", doc="particle id (stable across sorting)"),
+)
+
+
+class Simulation:
+    def __init__(self, *, x: np.ndarray, v: np.ndarray, particle_radius: float, rho0: float, gravity,
+                 boundary_points: np.ndarray, boundary_body: np.ndarray, solver, stages: list, config,
+                 domain, meshes=None, sort_interval: int = 25, scene=None):
+        if backend.arch() is None:
+            backend.init("cpu")
+        self.r = float(particle_radius)
+        self.h = 4.0 * self.r                      # support radius [DF]: 4 r
+        self.rho0 = float(rho0)
+        self.mass = self.rho0 * (2.0 * self.r) ** 3
+        self.gravity = [float(c) for c in gravity]
+        self.scene = scene
+        self.meshes = meshes or []
+        self.config = config
+        n = len(x)
+        self.fluid = ParticleSet(n)
+        for spec in CORE_FIELDS:
+            self.fluid.add_field(spec)
+        self.solver = solver
+        self.stages = stages
+        for part in [solver, *stages]:
+            part.declare(self.fluid)
+        self.fluid.resize(n)
+        self.fluid.set_numpy("x", x.astype(np.float32))
+        self.fluid.set_numpy("v", v.astype(np.float32))
+        self.fluid.set_numpy("m", np.full(n, self.mass, np.float32))
+        self.fluid.set_numpy("id", np.arange(n, dtype=np.int32))
+        lo, hi = np.asarray(domain[0], float), np.asarray(domain[1], float)
+        self.domain = (lo, hi)
+        self.boundary = Boundary(boundary_points, boundary_body, self.h, lo, hi)
+        self.neighbors = NeighborSearch(lo, hi, self.h, n, sort_interval)
+        self.timestep = TimeStepper(config)
+        self.dt = float(config.timeStepSize)
+        self.t = 0.0
+        self.step_count = 0
+        self.sync = backend.sync
+        self.last_stats: dict = {}
+        self.wall_start = time.perf_counter()
+
+    # -- stepping ------------------------------------------------------------------------------
+    def step(self) -> dict:
+        t0 = time.perf_counter()
+        ms = pipeline.step(self)
+        total = (time.perf_counter() - t0) * 1e3
+        ek, ep = energies(self)
+        if not (math.isfinite(ek) and math.isfinite(ep)):
+            raise InstabilityError(f"non-finite energy at step {self.step_count}, t = {self.t:.6g} s")
+        st = {"step": self.step_count, "time": self.t, "dt": self.dt, "n_fluid": self.fluid.n,
+              "kinetic_energy": ek, "potential_energy": ep, "max_speed": self.timestep.max_speed,
+              "density_error_avg": 0.0, "density_error_max": 0.0, "pressure_iterations": 0,
+              "divergence_iterations": 0, "divergence_error": 0.0, "step_ms": total}
+        st.update(self.solver.stats)
+        for name, v in ms.items():
+            st[f"ms_{name}"] = v
+        self.last_stats = st
+        return st
+
+    def stats_columns(self) -> list[str]:
+        return STATS_COLUMNS + [f"ms_{s}" for s in pipeline.stage_names(self)]
+
+    def run(self, until: float | None = None, steps: int | None = None, callbacks: Iterable = ()) -> None:
+        """Step until simulated time ``until`` [s] or for ``steps`` steps, calling callbacks."""
+        if until is None and steps is None:
+            raise ValueError("run() needs until= or steps=")
+        callbacks = list(callbacks)
+        for cb in callbacks:
+            getattr(cb, "on_start", lambda s: None)(self)
+        done = 0
+        try:
+            while True:
+                if steps is not None and done >= steps:
+                    break
+                if until is not None and self.t >= until - 1e-9:
+                    break
+                st = self.step()
+                done += 1
+                for cb in callbacks:
+                    cb.on_step(self, st)
+        finally:
+            for cb in callbacks:
+                getattr(cb, "on_end", lambda s: None)(self)
+
+    # -- reading state -------------------------------------------------------------------------
+    def positions(self) -> np.ndarray:
+        return self.fluid.numpy("x")
+
+    def velocities(self) -> np.ndarray:
+        return self.fluid.numpy("v")
+
+    def densities(self) -> np.ndarray:
+        return self.fluid.numpy("rho")
+
+    def pressures(self) -> np.ndarray:
+        return self.fluid.numpy("p")
+
+    def ids(self) -> np.ndarray:
+        return self.fluid.numpy("id")
+
+    def by_id(self, name: str) -> np.ndarray:
+        """A field ordered by particle id (the container re-sorts particles internally)."""
+        order = np.argsort(self.ids(), kind="stable")
+        return self.fluid.numpy(name)[order]
+
+    def boundary_positions(self) -> np.ndarray:
+        return self.boundary.set.numpy("x")
+
+    def refresh_density(self):
+        """Recompute neighbours and densities for the current positions (e.g. before step 0 output)."""
+        from ..pressure.density import compute_density
+        self.neighbors.update(self.fluid, self.boundary)
+        compute_density(self)

@@ -1,0 +1,55 @@
+"""Time step: fixed, or the CFL condition as SPlisHSPlasH applies it.
+
+dt = cflFactor * 0.4 * (2 r) / max_i |v_i + dt a_i|, clamped to [cflMinTimeStepSize,
+cflMaxTimeStepSize] ([DF] TimeStep::computeTimeStepSize). cflMethod 0 keeps timeStepSize.
+"""
+from __future__ import annotations
+
+import math
+
+import quadrants as qd
+
+CFL_CONSTANT = 0.4   # [DF] TimeStep.cpp
+
+
+@qd.kernel
+def _kernel_max_speed(n: qd.i32, v: qd.template(), a: qd.template(), dt: qd.f32) -> qd.f32:
+    most = 0.0
+    for i in range(n):
+        qd.atomic_max(most, (v[i] + dt * a[i]).norm())
+    return most
+
+
+@qd.kernel
+def _kernel_predict(n: qd.i32, v: qd.template(), a: qd.template(), dt: qd.f32):
+    for i in range(n):
+        v[i] += dt * a[i]
+
+
+@qd.kernel
+def _kernel_advect(n: qd.i32, x: qd.template(), v: qd.template(), dt: qd.f32):
+    for i in range(n):
+        x[i] += dt * v[i]
+
+
+class TimeStepper:
+    def __init__(self, cfg):
+        self.method = cfg.cflMethod
+        self.factor = cfg.cflFactor
+        self.dt_min = cfg.cflMinTimeStepSize
+        self.dt_max = cfg.cflMaxTimeStepSize
+        self.diameter = 2.0 * cfg.particleRadius
+        self.max_speed = 0.0
+
+    def next_dt(self, sim) -> float:
+        f = sim.fluid
+        self.max_speed = float(_kernel_max_speed(f.n, f["v"], f["a"], sim.dt)) if f.n else 0.0
+        if not math.isfinite(self.max_speed):
+            from .simulation import InstabilityError
+            raise InstabilityError(f"non-finite velocity at step {sim.step_count}, t = {sim.t:.6g} s")
+        if self.method == 0:
+            return sim.dt
+        if self.max_speed < 1e-12:
+            return self.dt_max
+        dt = self.factor * CFL_CONSTANT * self.diameter / self.max_speed
+        return min(max(dt, self.dt_min), self.dt_max)
