@@ -55,7 +55,12 @@ def sample_surface(vertices: np.ndarray, faces: np.ndarray, spacing: float) -> n
     for g in groups:
         tri = mesh.triangles[g]                       # (t, 3, 3)
         nrm = mesh.face_normals[g[0]]
-        e = tri[0, 1] - tri[0, 0]
+        # lattice axis along a boundary edge of the facet (not a diagonal between its triangles)
+        edges = np.sort(np.concatenate([mesh.faces[g][:, [0, 1]], mesh.faces[g][:, [1, 2]],
+                                        mesh.faces[g][:, [2, 0]]]), axis=1)
+        uniq, counts = np.unique(edges, axis=0, return_counts=True)
+        a, b = uniq[np.argmax(counts == 1)] if np.any(counts == 1) else uniq[0]
+        e = mesh.vertices[b] - mesh.vertices[a]
         u = e / np.linalg.norm(e)
         v = np.cross(nrm, u)
         o = tri[0, 0]

@@ -16,9 +16,10 @@ TYPE_FLOAT, TYPE_INT, TYPE_VECTOR = 0, 1, 5
 
 
 def write_bgeo(path, points: np.ndarray, attributes: dict[str, np.ndarray]) -> None:
-    pts = np.asarray(points, dtype=">f4").reshape(-1, 3)
+    pts = np.asarray(points, dtype=np.float32).reshape(-1, 3)
     n = len(pts)
-    cols = [np.concatenate([pts, np.ones((n, 1), ">f4")], axis=1).view(">u4")]
+    # (concatenate returns native byte order: convert to big-endian after it, then view as words)
+    cols = [np.concatenate([pts, np.ones((n, 1), np.float32)], axis=1).astype(">f4").view(">u4")]
     table = b""
     for name, arr in attributes.items():
         a = np.asarray(arr)

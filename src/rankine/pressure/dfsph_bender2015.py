@@ -4,22 +4,19 @@
 [BK17] J. Bender, D. Koschier, "Divergence-free SPH for incompressible and viscous fluids",
        IEEE TVCG 23(3), 2017.
 
-Two solves per step, both for pressures kappa = p / rho^2 with the symmetric pressure acceleration
+Two solves per step, each the Jacobi-style iteration of [BK15] Algorithms 2 and 3 that updates
+velocities directly, on pressures kappa = p / rho^2 with the symmetric pressure acceleration
 a_i = -sum_j m_j (kappa_i + kappa_j) gradW_ij - sum_b rho0 V_b kappa_i gradW_ib (boundary samples
 mirror kappa_i, counted once [AIA+12]):
-* divergence solve (before the non-pressure forces): the density change dt D rho/Dt of the current
-  velocities (compression only; no source for particles with < 20 neighbours) is driven to zero;
-* density solve (after v* = v + dt a): the predicted density rho_i + dt D rho_i/Dt to rho0.
-Each is a projected, relaxed Jacobi iteration on the total kappa, as SPlisHSPlasH's
-TimeStepDFSPH does: kappa_i <- max(kappa_i + omega res_i alpha_i / dt^2, 0), omega = 0.5, with
-res_i the predicted density error under the current kappa and the DFSPH factor
-alpha_i = 1 / (|sum_j m_j gradW_ij + sum_b rho0 V_b gradW_ib|^2 + sum_j |m_j gradW_ij|^2)
-[BK17 eq. 9, mass form] as the Jacobi diagonal. Iterating on the total kappa (instead of adding
-non-negative increments) lets a pressure fall again when it overshot, which keeps large initial
-errors (fluid placed against Akinci walls) from blowing up. Warm start: half of the previous step's
-kappa. Stop: average compression <= maxError % of rho0 (density; at least minIterations) or
-<= maxErrorV % of rho0 per step (divergence; at least one iteration); errors are averaged over all
-fluid particles, counting compression only.
+* divergence solve (before the non-pressure forces): kappa^v_i = (1/dt) max(D rho_i/Dt, 0) alpha_i,
+  no source for particles with fewer than 20 neighbours ([DF]);
+* density solve (after v* = v + dt a): kappa_i = max(rho*_i - rho0, 0) alpha_i / dt^2 with
+  rho*_i = rho_i + dt D rho_i/Dt;
+with the DFSPH factor alpha_i = 1 / (|sum_j m_j gradW_ij + sum_b rho0 V_b gradW_ib|^2 +
+sum_j |m_j gradW_ij|^2) [BK17 eq. 9, mass form]. Each iteration adds kappa to the step's total,
+which warm-starts the next step at half its value ([DF]). Stop: average compression
+<= maxError % of rho0 (density solve, at least minIterations) or average D rho/Dt <= maxErrorV %
+of rho0 / dt (divergence solve, at least one iteration), averaged over all fluid particles.
 """
 from __future__ import annotations
 
@@ -30,8 +27,7 @@ from ..particles.container import FieldSpec
 from ..registry import register
 
 MIN_NEIGHBORS_DIVERGENCE = 20   # [DF] TimeStepDFSPH: particles with fewer neighbours get no divergence source
-WARM_START = 0.5                # [DF] warm start with half of the previous pressure
-RELAXATION = 0.5                # [DF] relaxed Jacobi factor of TimeStepDFSPH
+WARM_START = 0.5                # [DF] warm start with half of the previous step's pressure
 
 
 @qd.kernel
@@ -78,28 +74,46 @@ def _velocity_divergence(i, x, v, m, nbr, cnt, xb, vb, vol, nbrb, cntb, h: qd.f3
 
 
 @qd.kernel
-def _kernel_source(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), nbr: qd.template(),
-                   cnt: qd.template(), xb: qd.template(), vb: qd.template(), vol: qd.template(), nbrb: qd.template(),
-                   cntb: qd.template(), h: qd.f32, rho0: qd.f32, dt: qd.f32, rho: qd.template(),
-                   divergence: qd.i32, min_nbrs: qd.i32, e: qd.template()):
-    # density:    e_i = rho_i + dt D rho_i/Dt - rho0                 [BK17] eq. 12
-    # divergence: e_i = dt max(D rho_i/Dt, 0) (0 below min_nbrs)     [BK17] eq. 13
+def _kernel_divergence_kappa(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(),
+                             nbr: qd.template(), cnt: qd.template(), xb: qd.template(), vb: qd.template(),
+                             vol: qd.template(), nbrb: qd.template(), cntb: qd.template(), h: qd.f32,
+                             rho0: qd.f32, dt: qd.f32, alpha: qd.template(), kappa: qd.template(),
+                             min_nbrs: qd.i32) -> qd.f32:
+    # [BK15] Alg. 2: kappa^v_i = (1/dt) max(D rho_i/Dt, 0) alpha_i
+    err = 0.0
     for i in range(n):
-        d = _velocity_divergence(i, x, v, m, nbr, cnt, xb, vb, vol, nbrb, cntb, h, rho0)
-        if divergence:
-            d = qd.max(d, 0.0)
-            if cnt[i] + cntb[i] < min_nbrs:
-                d = 0.0
-            e[i] = dt * d
-        else:
-            e[i] = rho[i] + dt * d - rho0
+        d = qd.max(_velocity_divergence(i, x, v, m, nbr, cnt, xb, vb, vol, nbrb, cntb, h, rho0), 0.0)
+        if cnt[i] + cntb[i] < min_nbrs:
+            d = 0.0
+        kappa[i] = d * alpha[i] / dt
+        err += d
+    return err
 
 
 @qd.kernel
-def _kernel_pressure_dv(n: qd.i32, x: qd.template(), m: qd.template(), nbr: qd.template(), cnt: qd.template(),
-                        xb: qd.template(), vol: qd.template(), nbrb: qd.template(), cntb: qd.template(), h: qd.f32,
-                        rho0: qd.f32, dt: qd.f32, kappa: qd.template(), dv: qd.template()):
-    # [BK17] eq. 10: dv_i = -dt (sum_j m_j (k_i + k_j) gradW_ij + sum_b rho0 V_b k_i gradW_ib)
+def _kernel_density_kappa(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(),
+                          nbr: qd.template(), cnt: qd.template(), xb: qd.template(), vb: qd.template(),
+                          vol: qd.template(), nbrb: qd.template(), cntb: qd.template(), h: qd.f32,
+                          rho0: qd.f32, dt: qd.f32, rho: qd.template(), alpha: qd.template(),
+                          kappa: qd.template()) -> qd.types.vector(2, qd.f32):
+    # [BK15] Alg. 3: rho*_i = rho_i + dt D rho_i/Dt; kappa_i = max(rho*_i - rho0, 0) alpha_i / dt^2
+    err = 0.0
+    worst = 0.0
+    for i in range(n):
+        ra = rho[i] + dt * _velocity_divergence(i, x, v, m, nbr, cnt, xb, vb, vol, nbrb, cntb, h, rho0)
+        e = qd.max(ra - rho0, 0.0)
+        kappa[i] = e * alpha[i] / (dt * dt)
+        err += e
+        qd.atomic_max(worst, e)
+    return qd.Vector([err, worst])
+
+
+@qd.kernel
+def _kernel_apply_kappa(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), nbr: qd.template(),
+                        cnt: qd.template(), xb: qd.template(), vol: qd.template(), nbrb: qd.template(),
+                        cntb: qd.template(), h: qd.f32, rho0: qd.f32, dt: qd.f32, kappa: qd.template(),
+                        total: qd.template()):
+    # [BK17] eqs. 10-11: v_i -= dt (sum_j m_j (k_i + k_j) gradW_ij + sum_b rho0 V_b k_i gradW_ib)
     for i in range(n):
         xi = x[i]
         ki = kappa[i]
@@ -112,54 +126,21 @@ def _kernel_pressure_dv(n: qd.i32, x: qd.template(), m: qd.template(), nbr: qd.t
             b = nbrb[i, k]
             d = xi - xb[b]
             acc += rho0 * vol[b] * ki * grad_w(d, d.norm(), h)
-        dv[i] = -dt * acc
+        v[i] -= dt * acc
+        total[i] += ki
 
 
 @qd.kernel
-def _kernel_jacobi(n: qd.i32, x: qd.template(), m: qd.template(), nbr: qd.template(), cnt: qd.template(),
-                   xb: qd.template(), vol: qd.template(), nbrb: qd.template(), cntb: qd.template(), h: qd.f32,
-                   rho0: qd.f32, dt: qd.f32, e: qd.template(), dv: qd.template(), alpha: qd.template(),
-                   kappa: qd.template(), kappa_next: qd.template(), omega: qd.f32) -> qd.types.vector(2, qd.f32):
-    # residual res_i = e_i + dt (sum_j m_j (dv_i - dv_j) . gradW_ij + sum_b rho0 V_b dv_i . gradW_ib)
-    # projected relaxed Jacobi: kappa_i <- max(kappa_i + omega res_i alpha_i / dt^2, 0)
-    err = 0.0
-    worst = 0.0
+def _kernel_warm_start(n: qd.i32, total: qd.template(), kappa: qd.template(), factor: qd.f32):
     for i in range(n):
-        xi = x[i]
-        dvi = dv[i]
-        s = 0.0
-        for k in range(cnt[i]):
-            j = nbr[i, k]
-            d = xi - x[j]
-            s += m[j] * (dvi - dv[j]).dot(grad_w(d, d.norm(), h))
-        for k in range(cntb[i]):
-            b = nbrb[i, k]
-            d = xi - xb[b]
-            s += rho0 * vol[b] * dvi.dot(grad_w(d, d.norm(), h))
-        res = e[i] + dt * s
-        kappa_next[i] = qd.max(kappa[i] + omega * res * alpha[i] / (dt * dt), 0.0)
-        c = qd.max(res, 0.0)
-        err += c
-        qd.atomic_max(worst, c)
-    return qd.Vector([err, worst])
+        kappa[i] = factor * total[i]
+        total[i] = 0.0
 
 
 @qd.kernel
-def _kernel_add(n: qd.i32, v: qd.template(), dv: qd.template()):
+def _kernel_pressure(n: qd.i32, total: qd.template(), rho: qd.template(), p: qd.template()):
     for i in range(n):
-        v[i] += dv[i]
-
-
-@qd.kernel
-def _kernel_scale(n: qd.i32, src: qd.template(), dst: qd.template(), factor: qd.f32):
-    for i in range(n):
-        dst[i] = factor * src[i]
-
-
-@qd.kernel
-def _kernel_pressure(n: qd.i32, kappa: qd.template(), rho: qd.template(), p: qd.template()):
-    for i in range(n):
-        p[i] = kappa[i] * rho[i] * rho[i]
+        p[i] = total[i] * rho[i] * rho[i]
 
 
 @register("pressure", "dfsph")
@@ -174,55 +155,64 @@ class DFSPH:
 
     def declare(self, fluid):
         fluid.add_field(FieldSpec("alpha", owner="dfsph", doc="DFSPH factor"))
-        fluid.add_field(FieldSpec("e", owner="dfsph", doc="density error without pressure [kg/m^3]"))
-        fluid.add_field(FieldSpec("dv", dim=3, owner="dfsph", doc="pressure velocity change [m/s]"))
-        fluid.add_field(FieldSpec("kappa_next", owner="dfsph", doc="Jacobi update of kappa"))
+        fluid.add_field(FieldSpec("kappa", owner="dfsph", doc="this iteration's p/rho^2"))
         fluid.add_field(FieldSpec("kappa_density", persistent=True, owner="dfsph",
-                                  doc="p/rho^2 of the density solve (warm start)"))
+                                  doc="p/rho^2 of the density solve, summed over the step (warm start)"))
         fluid.add_field(FieldSpec("kappa_divergence", persistent=True, owner="dfsph",
-                                  doc="p/rho^2 of the divergence solve (warm start)"))
+                                  doc="kappa^v of the divergence solve, summed over the step (warm start)"))
 
-    def _solve(self, sim, kappa_name: str, divergence: bool, eta: float, min_it: int, max_it: int):
-        """Projected relaxed Jacobi on kappa; v += dv(kappa) at the end. Returns (iters, avg, max)."""
+    def _apply(self, sim, total):
         f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
-        n, dt = f.n, sim.dt
-        geo = (f["x"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["volume"], nb.fb.nbr, nb.fb.cnt, sim.h, sim.rho0, dt)
-        _kernel_source(n, f["x"], f["v"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["v"], b["volume"], nb.fb.nbr,
-                       nb.fb.cnt, sim.h, sim.rho0, dt, f["rho"], int(divergence), MIN_NEIGHBORS_DIVERGENCE, f["e"])
-        kappa, nxt = f[kappa_name], f["kappa_next"]
-        _kernel_scale(n, kappa, kappa, WARM_START)
-        it = 0
-        while True:
-            _kernel_pressure_dv(n, *geo, kappa, f["dv"])
-            s = _kernel_jacobi(n, *geo, f["e"], f["dv"], f["alpha"], kappa, nxt, RELAXATION)
-            avg, worst = float(s[0]) / n, float(s[1])
-            if (avg <= eta and it >= min_it) or it >= max_it:
-                break
-            _kernel_scale(n, nxt, kappa, 1.0)
-            it += 1
-        _kernel_add(n, f["v"], f["dv"])
-        return it, avg, worst
+        _kernel_apply_kappa(f.n, f["x"], f["v"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["volume"], nb.fb.nbr,
+                            nb.fb.cnt, sim.h, sim.rho0, sim.dt, f["kappa"], total)
 
     def pre_forces(self, sim):
         f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
-        _kernel_factor(f.n, f["x"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["volume"], nb.fb.nbr, nb.fb.cnt,
+        n = f.n
+        _kernel_factor(n, f["x"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["volume"], nb.fb.nbr, nb.fb.cnt,
                        sim.h, sim.rho0, f["alpha"])
         self.stats["divergence_iterations"] = 0
         self.stats["divergence_error"] = 0.0
-        if not self.p.enableDivergenceSolver or f.n == 0:
+        if not self.p.enableDivergenceSolver or n == 0:
             return
-        eta = self.p.maxErrorV / 100.0 * sim.rho0
-        it, avg, _ = self._solve(sim, "kappa_divergence", True, eta, 1, self.p.maxIterationsV)
+        dt = sim.dt
+        total = f["kappa_divergence"]
+        _kernel_warm_start(n, total, f["kappa"], WARM_START)
+        self._apply(sim, total)
+        eta = self.p.maxErrorV / 100.0 * sim.rho0 / dt
+        it, avg = 0, 0.0
+        while it < self.p.maxIterationsV:
+            s = _kernel_divergence_kappa(n, f["x"], f["v"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["v"],
+                                         b["volume"], nb.fb.nbr, nb.fb.cnt, sim.h, sim.rho0, dt, f["alpha"],
+                                         f["kappa"], MIN_NEIGHBORS_DIVERGENCE)
+            avg = s / n
+            if avg <= eta and it >= 1:
+                break
+            self._apply(sim, total)
+            it += 1
         self.stats["divergence_iterations"] = it
-        self.stats["divergence_error"] = 100.0 * avg / sim.rho0
+        self.stats["divergence_error"] = 100.0 * avg * dt / sim.rho0
 
     def solve(self, sim):
-        f = sim.fluid
-        if f.n == 0:
+        f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
+        n = f.n
+        if n == 0:
             return
+        dt = sim.dt
+        total = f["kappa_density"]
+        _kernel_warm_start(n, total, f["kappa"], WARM_START)
+        self._apply(sim, total)
         eta = self.p.maxError / 100.0 * sim.rho0
-        it, avg, worst = self._solve(sim, "kappa_density", False, eta, self.p.minIterations, self.p.maxIterations)
-        _kernel_pressure(f.n, f["kappa_density"], f["rho"], f["p"])
+        it, avg, worst = 0, 0.0, 0.0
+        while True:
+            s = _kernel_density_kappa(n, f["x"], f["v"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["v"], b["volume"],
+                                      nb.fb.nbr, nb.fb.cnt, sim.h, sim.rho0, dt, f["rho"], f["alpha"], f["kappa"])
+            avg, worst = float(s[0]) / n, float(s[1])
+            if (avg <= eta and it >= self.p.minIterations) or it >= self.p.maxIterations:
+                break
+            self._apply(sim, total)
+            it += 1
+        _kernel_pressure(n, total, f["rho"], f["p"])
         self.stats["pressure_iterations"] = it
         self.stats["density_error_avg"] = 100.0 * avg / sim.rho0
         self.stats["density_error_max"] = 100.0 * worst / sim.rho0

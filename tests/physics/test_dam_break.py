@@ -1,0 +1,44 @@
+"""Martin & Moyce (1952) n^2 = 2 dam break: surge front against the experiment.
+
+Fair criteria of ../shared/validation/README.md: front = largest x of fluid near the bed; after one
+global time shift |dT| <= 0.2, RMS relative error over 0.4 <= T <= 3.33 within 7 %, no point past
+12 %, never above the shallow-water bound Z <= 1 + 2T. Resolution: 12 particles across the column.
+"""
+import numpy as np
+
+import rankine
+
+from ..conftest import shared_dir
+
+A = 0.05715
+G = 9.81
+
+
+def _front_history(r):
+    sim = rankine.build("martin_moyce", {"Configuration.particleRadius": r})
+    T, Z = [0.0], [sim.positions()[:, 0].max() / A + r / A]
+    while sim.t < 0.19:
+        sim.step()
+        x = sim.positions()
+        bed = x[:, 1] < 0.1 * A + 2 * r
+        T.append(sim.t * np.sqrt(2 * G / A))
+        Z.append((x[bed, 0].max() + r) / A)   # the particle's extent, not its centre
+    return np.array(T), np.array(Z)
+
+
+def test_surge_front_matches_martin_moyce():
+    path = shared_dir() / "validation" / "martin_moyce_1952_n2_2_a2p25in_surge_table.csv"
+    data = np.genfromtxt(path, delimiter=",", comments="#", skip_header=5)
+    Te, Ze = data[:, 0], data[:, 1]
+    T, Z = _front_history(A / 24)
+    assert np.all(Z <= 1 + 2 * T + 1e-6), "front faster than the shallow-water (Ritter) bound"
+    m = Te >= 0.4
+    best = None
+    for shift in np.linspace(-0.2, 0.2, 41):
+        rel = (np.interp(Te[m] - shift, T, Z) - Ze[m]) / Ze[m]
+        rms = np.sqrt(np.mean(rel ** 2))
+        if best is None or rms < best[0]:
+            best = (rms, np.abs(rel).max(), shift)
+    rms, worst, shift = best
+    assert rms < 0.07, f"RMS {rms:.3f} at shift {shift:+.2f}"
+    assert worst < 0.12, f"max error {worst:.3f} at shift {shift:+.2f}"

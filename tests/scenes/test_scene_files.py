@@ -1,0 +1,100 @@
+"""Scene files: SPlisHSPlasH files run unchanged; every built-in scene runs; bad files fail clearly."""
+import json
+
+import numpy as np
+import pytest
+
+import rankine
+from rankine.scene.load import SceneError, builtin_scenes, load_scene
+
+CI_RADIUS = {"dam_break": 0.04, "hydrostatic_tank": 0.025, "martin_moyce": 0.00476}
+
+
+def test_splishsplash_scene_runs_unchanged(data_dir):
+    loaded = load_scene(data_dir / "scenes" / "DamBreakModel.json")
+    cfg = loaded.scene.Configuration
+    assert cfg.simulationMethod == "dfsph" and cfg.DFSPH.maxError == 0.05 and cfg.cflFactor == 1
+    assert any("volume_maps" in w and "Akinci" in w for w in loaded.warnings)
+    assert not any("unknown key" in w for w in loaded.warnings)
+    sim = rankine.build(loaded)
+    assert sim.fluid.n == 10 * 16 * 12 and sim.boundary.n > 0
+    for _ in range(20):
+        st = sim.step()
+    assert np.isfinite(sim.positions()).all() and st["density_error_avg"] < 1.0
+    lo, hi = np.array([-1, 0, -0.3]), np.array([1, 2, 0.3])
+    x = sim.positions()
+    assert np.all(x > lo - 1e-3) and np.all(x < hi + 1e-3), "fluid left the box"
+
+
+@pytest.mark.parametrize("name", sorted(builtin_scenes()))
+def test_builtin_scene_runs_at_ci_scale(name):
+    sim = rankine.build(name, {"Configuration.particleRadius": CI_RADIUS[name]})
+    for _ in range(30):
+        st = sim.step()
+    assert np.isfinite(sim.positions()).all()
+    assert st["density_error_avg"] < 0.5
+
+
+def test_readable_names_and_overrides():
+    ld = load_scene("dam_break", ["Configuration.particleRadius=0.03", "Configuration.simulationMethod=\"dfsph\"",
+                                  "FluidBlocks.0.end=[0.4,0.5,0.6]"])
+    assert ld.scene.Configuration.particleRadius == 0.03
+    assert ld.scene.FluidBlocks[0].end == [0.4, 0.5, 0.6]
+
+
+def _write(tmp_path, scene, name="s.json"):
+    p = tmp_path / name
+    p.write_text(json.dumps(scene) if not isinstance(scene, str) else scene)
+    return p
+
+
+BASE = {"Configuration": {"particleRadius": 0.05, "boundaryHandlingMethod": 0},
+        "RigidBodies": [{"shape": "box", "translation": [0.5, 0.5, 0.5], "isWall": True}],
+        "FluidBlocks": [{"start": [0, 0, 0], "end": [0.4, 0.4, 0.4]}]}
+
+
+def _with(**changes):
+    s = json.loads(json.dumps(BASE))
+    for path, v in changes.items():
+        node = s
+        keys = path.split("__")
+        for k in keys[:-1]:
+            node = node[int(k)] if k.isdigit() else node[k]
+        node[int(keys[-1]) if keys[-1].isdigit() else keys[-1]] = v
+    return s
+
+
+@pytest.mark.parametrize("scene, expected", [
+    (_with(Configuration__particleRadius=-1), "Configuration.particleRadius"),
+    (_with(Configuration__particleRadius="big"), "Configuration.particleRadius"),
+    (_with(Configuration__simulationMethod=2), "simulationMethod: 'pbf' is not supported"),
+    (_with(Configuration__simulationMethod="sph9"), "unknown simulationMethod 'sph9'"),
+    (_with(RigidBodies__0={"geometryFile": "nope.obj", "isWall": True}), "mesh file not found"),
+    (_with(Materials=[{"viscosityMethod": 5}]), "viscosityMethod: 'peer2016' is not supported"),
+    (_with(Emitters=[{"type": 0}]), "Emitters: not supported yet"),
+    (_with(FluidBlocks=[]), "the scene has no fluid"),
+    (_with(FluidBlocks__0__end=[-1, 0.4, 0.4]), "FluidBlocks.0"),
+])
+def test_bad_scenes_name_the_key(tmp_path, scene, expected):
+    p = _write(tmp_path, scene)
+    with pytest.raises(SceneError) as e:
+        rankine.build(load_scene(p))
+    assert expected in str(e.value) and str(p) in str(e.value)
+
+
+def test_invalid_json_names_line_and_column(tmp_path):
+    p = _write(tmp_path, '{\n  "Configuration": {\n    "particleRadius": 0.05,,\n  }\n}')
+    with pytest.raises(SceneError, match=r"line 3, column"):
+        load_scene(p)
+
+
+def test_broken_mesh_file_is_a_clear_error(tmp_path):
+    (tmp_path / "broken.obj").write_text("this is not a mesh\n")
+    p = _write(tmp_path, _with(RigidBodies__0={"geometryFile": "broken.obj", "isWall": True}))
+    with pytest.raises(SceneError, match="broken.obj"):
+        rankine.build(load_scene(p))
+
+
+def test_unknown_keys_are_warned(tmp_path):
+    ld = load_scene(_write(tmp_path, _with(Configuration__particleRadiuss=0.1)))
+    assert any("Configuration.particleRadiuss" in w for w in ld.warnings)

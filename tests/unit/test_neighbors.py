@@ -1,0 +1,60 @@
+"""Neighbour lists against a brute-force (cKDTree) reference, and sorting that permutes every field."""
+import numpy as np
+import quadrants as qd
+from scipy.spatial import cKDTree
+
+from rankine.neighbors.grid import NeighborList, UniformGrid
+from rankine.particles.container import FieldSpec, ParticleSet
+
+
+def _pairs_reference(x, y, h, same):
+    t = cKDTree(y.astype(np.float64))
+    out = set()
+    for i, p in enumerate(x.astype(np.float64)):
+        for j in t.query_ball_point(p, h * (1 - 1e-6)):
+            if not (same and j == i) and np.sum((p - y[j]) ** 2) < h * h:
+                out.add((i, j))
+    return out
+
+
+def _field(a):
+    f = qd.Vector.field(3, qd.f32, len(a))
+    f.from_numpy(a.astype(np.float32))
+    return f
+
+
+def test_fluid_fluid_and_fluid_boundary_lists_match_brute_force():
+    rng = np.random.default_rng(3)
+    h = 0.1
+    x = rng.uniform(0, 1, size=(3000, 3)).astype(np.float32)
+    y = rng.uniform(-0.2, 1.2, size=(2000, 3)).astype(np.float32)   # some outside the grid box
+    xf, yf = _field(x), _field(y)
+    gx = UniformGrid([0, 0, 0], [1, 1, 1], h, len(x)); gx.build(len(x), xf)
+    gy = UniformGrid([0, 0, 0], [1, 1, 1], h, len(y)); gy.build(len(y), yf)
+    ff = NeighborList(len(x), 8)            # too narrow on purpose: must widen itself
+    ff.build(len(x), xf, xf, gx, same=True)
+    fb = NeighborList(len(x), 64)
+    fb.build(len(x), xf, yf, gy, same=False)
+    for lst, other, same in ((ff, x, True), (fb, y, False)):
+        i, j = lst.numpy_pairs(len(x))
+        got = set(zip(i.tolist(), j.tolist()))
+        ref = _pairs_reference(x, other, h, same)
+        d = np.linalg.norm(x[[a for a, _ in got ^ ref]] - other[[b for _, b in got ^ ref]], axis=1) if got ^ ref else []
+        assert all(abs(v - h) < 1e-5 for v in d), f"{len(got ^ ref)} pairs differ away from r = h"
+    assert ff.width >= ff.max_count
+
+
+def test_permute_moves_every_persistent_field_together():
+    ps = ParticleSet(10)
+    ps.add_field(FieldSpec("x", dim=3, persistent=True))
+    ps.add_field(FieldSpec("id", dtype="i32", persistent=True))
+    ps.add_field(FieldSpec("tmp"))
+    ps.resize(10)
+    x = np.arange(30, dtype=np.float32).reshape(10, 3)
+    ps.set_numpy("x", x); ps.set_numpy("id", np.arange(10))
+    perm = qd.field(qd.i32, 10); order = np.array([3, 1, 4, 0, 9, 2, 6, 5, 8, 7], np.int32); perm.from_numpy(order)
+    ps.permute(perm)
+    np.testing.assert_array_equal(ps.numpy("id"), order)
+    np.testing.assert_array_equal(ps.numpy("x"), x[order])
+    ps.resize(25)                          # growth keeps persistent data
+    np.testing.assert_array_equal(ps.numpy("id")[:10], order)
