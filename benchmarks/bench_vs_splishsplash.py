@@ -1,0 +1,133 @@
+"""Side-by-side: the same SPlisHSPlasH-format DFSPH dam break in rankine and in SPlisHSPlasH.
+
+Usage: python benchmarks/bench_vs_splishsplash.py [--radii 0.01,0.0063] [--steps 100]
+
+Both run the same scene file (Akinci boundary particles, boundaryHandlingMethod 0; DFSPH; fixed
+dt 2 ms; maxError 0.05 %, maxErrorV 0.1 %; standard viscosity 0.01) in their own subprocess with
+2 threads. Prints one table: particles, ms per step (median over the steps after the first 5),
+ratio, density-solve iterations per step, and rankine's stage breakdown. SPlisHSPlasH is
+pysplishsplash 2.19 from PyPI; its import needs LD_PRELOAD=/lib/x86_64-linux-gnu/libGLdispatch.so.0.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+BOX = ROOT / "src" / "rankine" / "scenes" / "models" / "UnitBox.obj"
+
+
+def scene(r: float, box: str) -> dict:
+    return {
+        "Configuration": {"particleRadius": r, "timeStepSize": 0.002, "cflMethod": 0, "simulationMethod": 4,
+                          "boundaryHandlingMethod": 0, "gravitation": [0, -9.81, 0], "stopAt": 10.0,
+                          "maxIterations": 100, "maxError": 0.05, "maxIterationsV": 100, "maxErrorV": 0.1,
+                          "enableDivergenceSolver": True, "dataExportFPS": 25, "enableVTKExport": False},
+        "Materials": [{"id": "Fluid", "density0": 1000, "viscosityMethod": 1, "viscosity": 0.01}],
+        "RigidBodies": [{"geometryFile": box, "translation": [0.8, 0.5, 0.3], "scale": [1.6, 1.0, 0.6],
+                         "isDynamic": False, "isWall": True, "mapInvert": True}],
+        "FluidBlocks": [{"denseMode": 0, "start": [0.0, 0.0, 0.0], "end": [0.5, 0.8, 0.6]}],
+    }
+
+
+RANKINE = r'''
+import json, sys, time, statistics, resource
+import rankine
+from rankine import backend
+backend.init("cpu", threads=2)
+t0 = time.perf_counter()
+sim = rankine.build(sys.argv[1])
+build_s = time.perf_counter() - t0
+ms, its, stages = [], [], {}
+for k in range(int(sys.argv[2])):
+    st = sim.step()
+    if k >= 5:
+        ms.append(st["step_ms"]); its.append(st["pressure_iterations"] + st["divergence_iterations"])
+        for key, v in st.items():
+            if key.startswith("ms_"):
+                stages.setdefault(key[3:], []).append(v)
+print("RESULT", json.dumps({"n": sim.fluid.n, "nb": sim.boundary.n, "ms": statistics.median(ms),
+      "its": statistics.mean(its), "err": st["density_error_avg"], "build_s": build_s,
+      "stages": {k: statistics.median(v) for k, v in stages.items()},
+      "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+'''
+
+SPLISH = r'''
+import json, os, sys, time, statistics, resource
+import pysplishsplash as sph
+from pysplishsplash import Exec
+steps = int(sys.argv[2]); times = []; its = []
+state = {"t": None, "k": 0}
+def cb():
+    now = time.perf_counter()
+    if state["t"] is not None:
+        times.append((now - state["t"]) * 1e3)
+    state["t"] = now
+    state["k"] += 1
+    try:
+        ts = sph.Simulation.getCurrent().getTimeStep()
+        its.append(ts.getValueInt(ts.SOLVER_ITERATIONS) + ts.getValueInt(ts.SOLVER_ITERATIONS_V))
+    except Exception:
+        pass
+    if state["k"] >= steps:
+        sim = sph.Simulation.getCurrent()
+        print("RESULT", json.dumps({"n": sim.getFluidModel(0).numActiveParticles(), "ms": statistics.median(times[5:]),
+              "its": statistics.mean(its[5:]) if its else None,
+              "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}), flush=True)
+        os._exit(0)          # pysplishsplash 2.19 segfaults in its teardown here
+base = Exec.SimulatorBase()
+base.init(sceneFile=sys.argv[1], useGui=False, outputDir=sys.argv[3], stopAt=10.0)
+base.setTimeStepCB(cb)
+base.run()
+'''
+
+
+def _run(code, args, env):
+    p = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, env=env, timeout=3000)
+    for line in p.stdout.splitlines():
+        if line.startswith("RESULT "):
+            return json.loads(line[7:])
+    return {"error": (p.stderr or p.stdout).strip().splitlines()[-3:]}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--radii", default="0.01,0.0063")
+    ap.add_argument("--steps", type=int, default=100)
+    a = ap.parse_args()
+    tmp = Path(tempfile.mkdtemp(prefix="rk_bench_"))
+    shutil.copy(BOX, tmp / "UnitBox.obj")
+    env = dict(os.environ, OMP_NUM_THREADS="2")
+    rows = []
+    for r in [float(v) for v in a.radii.split(",")]:
+        f = tmp / f"dambreak_{r}.json"
+        f.write_text(json.dumps(scene(r, str(tmp / "UnitBox.obj")), indent=1))
+        rk = _run(RANKINE, [str(f), str(a.steps)], env)
+        sp = _run(SPLISH, [str(f), str(a.steps), str(tmp / "out")],
+                  dict(env, LD_PRELOAD="/lib/x86_64-linux-gnu/libGLdispatch.so.0"))
+        rows.append((r, rk, sp))
+        print(f"# r={r}: rankine {rk}\n# r={r}: splishsplash {sp}", flush=True)
+    print("\n| scene | particles (fluid / boundary) | solver | rankine ms/step | SPlisHSPlasH ms/step | ratio | "
+          "iterations/step (rk / sph) | rankine density err % | RSS MB (rk / sph) |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for r, rk, sp in rows:
+        ratio = rk.get("ms", float("nan")) / sp["ms"] if "ms" in sp and "ms" in rk else float("nan")
+        print(f"| dam break r={r} | {rk.get('n')} / {rk.get('nb')} | DFSPH | {rk.get('ms', float('nan')):.1f} | "
+              f"{sp.get('ms', float('nan')):.1f} | {ratio:.2f} | {rk.get('its', 0):.1f} / {sp.get('its') or float('nan'):.1f} | "
+              f"{rk.get('err', float('nan')):.4f} | {rk.get('rss_mb', 0):.0f} / {sp.get('rss_mb', 0):.0f} |")
+    for r, rk, sp in rows:
+        if "stages" in rk:
+            print(f"\nrankine stages at r={r} (median ms): " + ", ".join(f"{k} {v:.1f}" for k, v in rk["stages"].items()))
+    print(f"\nmachine: {os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}, OMP_NUM_THREADS=2 / quadrants 2 threads")
+
+
+if __name__ == "__main__":
+    main()
