@@ -5,9 +5,9 @@ solver tolerance; pressure more than 2h from walls and surface within 5 % RMS of
 kinetic energy decayed; free surface steady. The pressure of each particle is averaged over the
 last 0.1 s (20 steps) of the settled run. The profile (pressure averaged over horizontal layers one
 particle spacing thick) must match within 5 % RMS; the per-particle scatter around it is bounded
-separately. Measured at this resolution: profile ~1 %, per-particle ~5.3 % RMS (DFSPH stops on the
+separately. Measured at this resolution: profile 0.9 %, per-particle 4.9-5.3 % RMS from run to run (DFSPH stops on the
 average density error, so single particles keep small density errors and their pressures scatter);
-the issue's 5 % per-particle figure is therefore not met here, and the note says so.
+the issue's 5 % per-particle figure is therefore only just met, or missed, and the note says so.
 """
 import numpy as np
 
