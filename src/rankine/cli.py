@@ -51,7 +51,8 @@ class _Progress:
         self.by_steps = total_time is None
         self.bar = tqdm(total=total_steps if self.by_steps else round(total_time, 6), file=stream,
                         unit="step" if self.by_steps else "s", mininterval=0.1 if tty else 10.0,
-                        bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}<{remaining}{postfix}]",
+                        bar_format=("{l_bar}{bar}| {n_fmt}/{total_fmt} steps [{elapsed}<{remaining}{postfix}]" if self.by_steps
+                                    else "{l_bar}{bar}| t = {n:.3f}/{total:.3f} s [{elapsed}<{remaining}{postfix}]"),
                         dynamic_ncols=tty)
         self.t0 = time.perf_counter()
 
