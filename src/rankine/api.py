@@ -25,6 +25,16 @@ def check_output_dir(out: Path, loaded, force: bool) -> None:
                                 "choose another -o directory or pass --force")
 
 
+def end_condition(loaded, until=None, steps=None) -> tuple[float | None, int | None]:
+    """(until, steps) of a run: as given, else the scene's Configuration.stopAt."""
+    if until is None and steps is None:
+        stop = loaded.scene.Configuration.stopAt
+        if stop is None or stop <= 0:
+            raise ValueError(f"{loaded.source}: no end time: give --until or --steps, or set Configuration.stopAt")
+        until = stop
+    return until, steps
+
+
 def run_to_directory(scene, out, until=None, steps=None, callbacks=(), overrides=None, force=True,
                      preview=True):
     """Build ``scene`` (anything load_scene takes), run it, write frames, stats and a picture."""
@@ -40,11 +50,7 @@ def run_to_directory(scene, out, until=None, steps=None, callbacks=(), overrides
                 old.unlink()
     sim = build(loaded)
     write_static(out, sim)
-    if until is None and steps is None:
-        stop = loaded.scene.Configuration.stopAt
-        if stop is None or stop <= 0:
-            raise ValueError("no end time: give --until or --steps, or set Configuration.stopAt")
-        until = stop
+    until, steps = end_condition(loaded, until, steps)
     sim.run(until=until, steps=steps, callbacks=[*standard_writers(out, sim), *callbacks])
     if preview:
         from .post.preview import write_preview

@@ -81,7 +81,7 @@ def _cmd_scenes() -> int:
 
 def _cmd_run(a) -> int:
     from . import backend
-    from .api import check_output_dir, run_to_directory
+    from .api import check_output_dir, end_condition, run_to_directory
     from .scene.load import load_scene
 
     if a.until is not None and a.until <= 0:
@@ -93,12 +93,7 @@ def _cmd_run(a) -> int:
         print(f"rankine: warning: {w}", file=sys.stderr)
     check_output_dir(a.out, loaded, a.force)
     backend.init(a.arch, threads=a.threads)
-    until, steps = a.until, a.steps
-    if until is None and steps is None:
-        stop = loaded.scene.Configuration.stopAt
-        if stop <= 0:
-            raise _UsageError(f"{a.scene}: no end time: give --until or --steps, or set Configuration.stopAt")
-        until = stop
+    until, steps = end_condition(loaded, a.until, a.steps)
     cbs = [] if a.quiet else [_Progress(until if steps is None else None, steps, sys.stderr)]
     t0 = time.perf_counter()
     sim = run_to_directory(loaded, a.out, until=until, steps=steps, callbacks=cbs, force=True,

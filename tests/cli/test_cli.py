@@ -101,8 +101,7 @@ def test_cuda_without_gpu_fails_clearly():
                         "--arch", "cuda", "--set", "Configuration.particleRadius=0.05"],
                        capture_output=True, text=True, timeout=120)
     try:
-        import subprocess as sp
-        has_gpu = sp.run(["nvidia-smi"], capture_output=True).returncode == 0
+        has_gpu = subprocess.run(["nvidia-smi"], capture_output=True).returncode == 0
     except FileNotFoundError:
         has_gpu = False
     if has_gpu:

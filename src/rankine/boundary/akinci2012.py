@@ -16,27 +16,18 @@ import numpy as np
 import quadrants as qd
 
 from ..kernels.cubic_spline import w
-from ..neighbors.grid import UniformGrid, _cell3, vec3, ivec3
+from ..neighbors.grid import NeighborList, UniformGrid
 from ..particles.container import FieldSpec, ParticleSet
 
 
 @qd.kernel
-def _kernel_volume(n: qd.i32, xb: qd.template(), h: qd.f32, lo: vec3, inv_cell: qd.f32, dims: ivec3,
-                   start: qd.template(), order: qd.template(), vol: qd.template()):
+def _kernel_volume(n: qd.i32, xb: qd.template(), nbr: qd.template(), cnt: qd.template(), h: qd.f32,
+                   vol: qd.template()):
     # [AIA+12] eq. 4: V_b = 1 / sum_k W_bk over boundary samples (self term included)
-    h2 = h * h
     for b in range(n):
-        xi = xb[b]
-        c = _cell3(xi, lo, inv_cell, dims)
-        s = 0.0
-        for gx in range(qd.max(c[0] - 1, 0), qd.min(c[0] + 2, dims[0])):
-            for gy in range(qd.max(c[1] - 1, 0), qd.min(c[1] + 2, dims[1])):
-                base = (gx * dims[1] + gy) * dims[2]
-                for k in range(start[base + qd.max(c[2] - 1, 0)], start[base + qd.min(c[2] + 1, dims[2] - 1) + 1]):
-                    d = xi - xb[order[k]]
-                    r2 = d.dot(d)
-                    if r2 < h2:
-                        s += w(qd.sqrt(r2), h)
+        s = w(0.0, h)
+        for k in range(cnt[b]):
+            s += w((xb[b] - xb[nbr[b, k]]).norm(), h)
         vol[b] = 1.0 / s
 
 
@@ -67,7 +58,8 @@ class Boundary:
         """Rebuild the grid and the volumes (after boundary samples moved)."""
         if self.n == 0:
             return
-        self.grid.build(self.n, self.set["x"])
-        lo, inv, dims = self.grid.args
-        _kernel_volume(self.n, self.set["x"], self.h, lo, inv, dims, self.grid.start, self.grid.order,
-                       self.set["volume"])
+        x = self.set["x"]
+        self.grid.build(self.n, x)
+        among = NeighborList(self.n, 64)          # boundary-boundary pairs, only needed here
+        among.build(self.n, x, x, self.grid, same=True)
+        _kernel_volume(self.n, x, among.nbr, among.cnt, self.h, self.set["volume"])

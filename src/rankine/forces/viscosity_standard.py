@@ -54,6 +54,4 @@ class StandardViscosity:
         pass
 
     def apply(self, sim):
-        f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
-        _kernel_viscosity(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, b["x"], b["v"], b["volume"],
-                          nb.fb.nbr, nb.fb.cnt, sim.h, sim.rho0, self.nu, self.nu_b, f["a"])
+        _kernel_viscosity(*sim.pair_args(), self.nu, self.nu_b, sim.fluid["a"])

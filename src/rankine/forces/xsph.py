@@ -42,6 +42,4 @@ class XSPH:
         pass
 
     def apply(self, sim):
-        f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
-        _kernel_xsph(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, b["x"], b["v"], b["volume"],
-                     nb.fb.nbr, nb.fb.cnt, sim.h, sim.rho0, self.c, self.cb, sim.dt, f["a"])
+        _kernel_xsph(*sim.pair_args(), self.c, self.cb, sim.dt, sim.fluid["a"])

@@ -74,34 +74,24 @@ def _velocity_divergence(i, x, v, m, nbr, cnt, xb, vb, vol, nbrb, cntb, h: qd.f3
 
 
 @qd.kernel
-def _kernel_divergence_kappa(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(),
-                             nbr: qd.template(), cnt: qd.template(), xb: qd.template(), vb: qd.template(),
-                             vol: qd.template(), nbrb: qd.template(), cntb: qd.template(), h: qd.f32,
-                             rho0: qd.f32, dt: qd.f32, alpha: qd.template(), kappa: qd.template(),
-                             min_nbrs: qd.i32) -> qd.f32:
-    # [BK15] Alg. 2: kappa^v_i = (1/dt) max(D rho_i/Dt, 0) alpha_i
-    err = 0.0
-    for i in range(n):
-        d = qd.max(_velocity_divergence(i, x, v, m, nbr, cnt, xb, vb, vol, nbrb, cntb, h, rho0), 0.0)
-        if cnt[i] + cntb[i] < min_nbrs:
-            d = 0.0
-        kappa[i] = d * alpha[i] / dt
-        err += d
-    return err
-
-
-@qd.kernel
-def _kernel_density_kappa(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(),
-                          nbr: qd.template(), cnt: qd.template(), xb: qd.template(), vb: qd.template(),
-                          vol: qd.template(), nbrb: qd.template(), cntb: qd.template(), h: qd.f32,
-                          rho0: qd.f32, dt: qd.f32, rho: qd.template(), alpha: qd.template(),
-                          kappa: qd.template()) -> qd.types.vector(2, qd.f32):
-    # [BK15] Alg. 3: rho*_i = rho_i + dt D rho_i/Dt; kappa_i = max(rho*_i - rho0, 0) alpha_i / dt^2
+def _kernel_kappa(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), nbr: qd.template(),
+                  cnt: qd.template(), xb: qd.template(), vb: qd.template(), vol: qd.template(), nbrb: qd.template(),
+                  cntb: qd.template(), h: qd.f32, rho0: qd.f32, dt: qd.f32, rho: qd.template(), alpha: qd.template(),
+                  kappa: qd.template(), divergence: qd.i32, min_nbrs: qd.i32) -> qd.types.vector(2, qd.f32):
+    # e_i: the density error the current velocities make in one step, in kg/m^3
+    #   density solve    [BK15] Alg. 3: e_i = max(rho_i + dt D rho_i/Dt - rho0, 0)
+    #   divergence solve [BK15] Alg. 2: e_i = dt max(D rho_i/Dt, 0), 0 below min_nbrs neighbours
+    # kappa_i = e_i alpha_i / dt^2 (for the divergence solve this is (1/dt) D rho_i/Dt alpha_i)
     err = 0.0
     worst = 0.0
     for i in range(n):
-        ra = rho[i] + dt * _velocity_divergence(i, x, v, m, nbr, cnt, xb, vb, vol, nbrb, cntb, h, rho0)
-        e = qd.max(ra - rho0, 0.0)
+        d = _velocity_divergence(i, x, v, m, nbr, cnt, xb, vb, vol, nbrb, cntb, h, rho0)
+        e = 0.0
+        if divergence:
+            if cnt[i] + cntb[i] >= min_nbrs:
+                e = dt * qd.max(d, 0.0)
+        else:
+            e = qd.max(rho[i] + dt * d - rho0, 0.0)
         kappa[i] = e * alpha[i] / (dt * dt)
         err += e
         qd.atomic_max(worst, e)
@@ -161,6 +151,25 @@ class DFSPH:
         fluid.add_field(FieldSpec("kappa_divergence", persistent=True, owner="dfsph",
                                   doc="kappa^v of the divergence solve, summed over the step (warm start)"))
 
+    def _iterate(self, sim, total_name: str, divergence: bool, eta: float, min_it: int, max_it: int):
+        """Warm start, then kappa from the current velocities and v -= dt a_p(kappa) until the average
+        error e is at most eta [kg/m^3]. Returns (iterations, average error, largest error)."""
+        f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
+        n, dt = f.n, sim.dt
+        total = f[total_name]
+        _kernel_warm_start(n, total, f["kappa"], WARM_START)
+        self._apply(sim, total)
+        it = 0
+        while True:
+            s = _kernel_kappa(n, f["x"], f["v"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["v"], b["volume"], nb.fb.nbr,
+                              nb.fb.cnt, sim.h, sim.rho0, dt, f["rho"], f["alpha"], f["kappa"], int(divergence),
+                              MIN_NEIGHBORS_DIVERGENCE)
+            avg, worst = float(s[0]) / n, float(s[1])
+            if (avg <= eta and it >= min_it) or it >= max_it:
+                return it, avg, worst
+            self._apply(sim, total)
+            it += 1
+
     def _apply(self, sim, total):
         f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
         _kernel_apply_kappa(f.n, f["x"], f["v"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["volume"], nb.fb.nbr,
@@ -168,51 +177,25 @@ class DFSPH:
 
     def pre_forces(self, sim):
         f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
-        n = f.n
-        _kernel_factor(n, f["x"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["volume"], nb.fb.nbr, nb.fb.cnt,
+        _kernel_factor(f.n, f["x"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["volume"], nb.fb.nbr, nb.fb.cnt,
                        sim.h, sim.rho0, f["alpha"])
         self.stats["divergence_iterations"] = 0
         self.stats["divergence_error"] = 0.0
-        if not self.p.enableDivergenceSolver or n == 0:
+        if not self.p.enableDivergenceSolver or f.n == 0:
             return
-        dt = sim.dt
-        total = f["kappa_divergence"]
-        _kernel_warm_start(n, total, f["kappa"], WARM_START)
-        self._apply(sim, total)
-        eta = self.p.maxErrorV / 100.0 * sim.rho0 / dt
-        it, avg = 0, 0.0
-        while it < self.p.maxIterationsV:
-            s = _kernel_divergence_kappa(n, f["x"], f["v"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["v"],
-                                         b["volume"], nb.fb.nbr, nb.fb.cnt, sim.h, sim.rho0, dt, f["alpha"],
-                                         f["kappa"], MIN_NEIGHBORS_DIVERGENCE)
-            avg = s / n
-            if avg <= eta and it >= 1:
-                break
-            self._apply(sim, total)
-            it += 1
+        # maxErrorV % of rho0 / dt on D rho/Dt is maxErrorV % of rho0 on e = dt D rho/Dt
+        it, avg, _ = self._iterate(sim, "kappa_divergence", True, self.p.maxErrorV / 100.0 * sim.rho0,
+                                   1, self.p.maxIterationsV)
         self.stats["divergence_iterations"] = it
-        self.stats["divergence_error"] = 100.0 * avg * dt / sim.rho0
+        self.stats["divergence_error"] = 100.0 * avg / sim.rho0
 
     def solve(self, sim):
-        f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
-        n = f.n
-        if n == 0:
+        f = sim.fluid
+        if f.n == 0:
             return
-        dt = sim.dt
-        total = f["kappa_density"]
-        _kernel_warm_start(n, total, f["kappa"], WARM_START)
-        self._apply(sim, total)
-        eta = self.p.maxError / 100.0 * sim.rho0
-        it, avg, worst = 0, 0.0, 0.0
-        while True:
-            s = _kernel_density_kappa(n, f["x"], f["v"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["v"], b["volume"],
-                                      nb.fb.nbr, nb.fb.cnt, sim.h, sim.rho0, dt, f["rho"], f["alpha"], f["kappa"])
-            avg, worst = float(s[0]) / n, float(s[1])
-            if (avg <= eta and it >= self.p.minIterations) or it >= self.p.maxIterations:
-                break
-            self._apply(sim, total)
-            it += 1
-        _kernel_pressure(n, total, f["rho"], f["p"])
+        it, avg, worst = self._iterate(sim, "kappa_density", False, self.p.maxError / 100.0 * sim.rho0,
+                                       self.p.minIterations, self.p.maxIterations)
+        _kernel_pressure(f.n, f["kappa_density"], f["rho"], f["p"])
         self.stats["pressure_iterations"] = it
         self.stats["density_error_avg"] = 100.0 * avg / sim.rho0
         self.stats["density_error_max"] = 100.0 * worst / sim.rho0

@@ -26,7 +26,7 @@ KNOWN_IGNORED = {
     "Configuration": {"numberOfStepsPerRenderUpdate", "velocityUpdateMethod", "stiffness", "exponent",
                       "enableZSort", "enableRigidBodyExport", "enableRigidBodyVTKExport", "enableStateExport",
                       "stateExportFPS", "renderWalls", "cameraPosition", "cameraLookat", "pause", "pauseAt",
-                      "enableAsyncExport", "enableObjectSplitting", "sim2D", "dataExportFPS", "IISPH", "WCSPH"},
+                      "enableAsyncExport", "enableObjectSplitting", "sim2D", "IISPH", "WCSPH"},
     "Materials": {"colorMapType", "colorField", "renderMinValue", "renderMaxValue", "maxEmitterParticles",
                   "emitterReuseParticles", "emitterBoxMin", "emitterBoxMax", "surfaceTensionMethod",
                   "elasticityMethod", "dragMethod", "Standard viscosity"},
@@ -119,7 +119,7 @@ def parse_overrides(items: Iterable[str] | dict | None) -> list[tuple[str, Any]]
     return out
 
 
-def _normalise(data: dict, warnings: list[str]) -> dict:
+def _normalise(data: dict) -> dict:
     data = copy.deepcopy(data)
     cfg = data.get("Configuration")
     if isinstance(cfg, dict):
@@ -233,7 +233,7 @@ def load_scene(source: str | Path | dict, overrides: Iterable[str] | dict | None
     for k, v in parse_overrides(overrides):
         apply_override(data, k, v)
     warnings: list[str] = []
-    norm = _normalise(data, warnings)
+    norm = _normalise(data)
     try:
         scene = Scene.model_validate(norm)
     except ValidationError as exc:

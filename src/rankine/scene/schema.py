@@ -42,7 +42,7 @@ class DFSPHParams(_Block):
     maxIterations: int = Field(100, ge=1, description="maximum density-solve iterations")
     maxError: float = Field(0.01, gt=0, description="average density error to stop at [% of rho0]")
     maxIterationsV: int = Field(100, ge=1, description="maximum divergence-solve iterations")
-    maxErrorV: float = Field(0.1, gt=0, description="average divergence error to stop at [% of rho0 per second... per dt]")
+    maxErrorV: float = Field(0.1, gt=0, description="average divergence error to stop at [% of rho0 / dt]")
     enableDivergenceSolver: bool = True
 
 

@@ -77,7 +77,6 @@ class Simulation:
         self.step_count = 0
         self.sync = backend.sync
         self.last_stats: dict = {}
-        self.wall_start = time.perf_counter()
 
     # -- stepping ------------------------------------------------------------------------------
     def step(self) -> dict:
@@ -121,6 +120,13 @@ class Simulation:
         finally:
             for cb in callbacks:
                 getattr(cb, "on_end", lambda s: None)(self)
+
+    def pair_args(self) -> tuple:
+        """The leading arguments of a non-pressure pair kernel: n, fluid x v m rho, the fluid-fluid
+        list, boundary x v volume, the fluid-boundary list, h, rho0."""
+        f, b, nb = self.fluid, self.boundary.set, self.neighbors
+        return (f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, b["x"], b["v"], b["volume"],
+                nb.fb.nbr, nb.fb.cnt, self.h, self.rho0)
 
     # -- reading state -------------------------------------------------------------------------
     def positions(self) -> np.ndarray:
