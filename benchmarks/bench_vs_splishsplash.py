@@ -1,12 +1,17 @@
-"""Side-by-side: the same SPlisHSPlasH-format DFSPH dam break in rankine and in SPlisHSPlasH.
+"""Side-by-side: the same SPlisHSPlasH-format dam break in rankine and in SPlisHSPlasH.
 
 Usage: python benchmarks/bench_vs_splishsplash.py [--radii 0.01,0.0063] [--steps 100]
+                                                  [--solvers dfsph,iisph]
 
-Both run the same scene file (Akinci boundary particles, boundaryHandlingMethod 0; DFSPH; fixed
-dt 2 ms; maxError 0.05 %, maxErrorV 0.1 %; standard viscosity 0.01) in their own subprocess with
-2 threads. Prints one table: particles, ms per step (median over the steps after the first 5),
-ratio, density-solve iterations per step, and rankine's stage breakdown. SPlisHSPlasH is
-pysplishsplash 2.19 from PyPI; its import needs LD_PRELOAD=/lib/x86_64-linux-gnu/libGLdispatch.so.0.
+Both run the same scene file (Akinci boundary particles, boundaryHandlingMethod 0; DFSPH
+(simulationMethod 4) or IISPH (3); fixed dt 2 ms; maxError 0.05 %, maxErrorV 0.1 %; standard
+viscosity 0.01) in their own subprocess with 2 threads. Prints one table: particles, ms per step
+(median over the steps after the first 5), ratio, pressure iterations per step (density +
+divergence solve), the density error, and rankine's stage breakdown. The density error is measured
+the same way in both, from the particles' SPH densities after the last step: the mean of
+max(rho - rho0, 0) in % of rho0 ("measured"); rankine's solver-reported average of its last step
+is shown beside it. SPlisHSPlasH is pysplishsplash 2.19 from PyPI; its import needs
+LD_PRELOAD=/lib/x86_64-linux-gnu/libGLdispatch.so.0.
 """
 from __future__ import annotations
 
@@ -25,9 +30,13 @@ ROOT = Path(__file__).resolve().parents[1]
 BOX = ROOT / "src" / "rankine" / "scenes" / "models" / "UnitBox.obj"
 
 
-def scene(r: float, box: str) -> dict:
+SOLVER_IDS = {"dfsph": 4, "iisph": 3, "wcsph": 0}
+
+
+def scene(r: float, box: str, solver: str) -> dict:
     return {
-        "Configuration": {"particleRadius": r, "timeStepSize": 0.002, "cflMethod": 0, "simulationMethod": 4,
+        "Configuration": {"particleRadius": r, "timeStepSize": 0.002, "cflMethod": 0,
+                          "simulationMethod": SOLVER_IDS[solver],
                           "boundaryHandlingMethod": 0, "gravitation": [0, -9.81, 0], "stopAt": 10.0,
                           "maxIterations": 100, "maxError": 0.05, "maxIterationsV": 100, "maxErrorV": 0.1,
                           "enableDivergenceSolver": True, "dataExportFPS": 25, "enableVTKExport": False},
@@ -40,6 +49,7 @@ def scene(r: float, box: str) -> dict:
 
 RANKINE = r'''
 import json, sys, time, statistics, resource
+import numpy as np
 import rankine
 from rankine import backend
 backend.init("cpu", threads=2)
@@ -54,8 +64,10 @@ for k in range(int(sys.argv[2])):
         for key, v in st.items():
             if key.startswith("ms_"):
                 stages.setdefault(key[3:], []).append(v)
+rho = sim.densities()
 print("RESULT", json.dumps({"n": sim.fluid.n, "nb": sim.boundary.n, "ms": statistics.median(ms),
       "its": statistics.mean(its), "err": st["density_error_avg"], "build_s": build_s,
+      "err_measured": float(100 * np.maximum(rho - sim.rho0, 0).mean() / sim.rho0),
       "stages": {k: statistics.median(v) for k, v in stages.items()},
       "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
 '''
@@ -72,14 +84,21 @@ def cb():
         times.append((now - state["t"]) * 1e3)
     state["t"] = now
     state["k"] += 1
-    try:
-        ts = sph.Simulation.getCurrent().getTimeStep()
-        its.append(ts.getValueInt(ts.SOLVER_ITERATIONS) + ts.getValueInt(ts.SOLVER_ITERATIONS_V))
-    except Exception:
-        pass
+    ts = sph.Simulation.getCurrent().getTimeStep()
+    k = 0
+    for name in ("SOLVER_ITERATIONS", "SOLVER_ITERATIONS_V"):     # IISPH has no divergence solve
+        try:
+            k += ts.getValueInt(getattr(ts, name))
+        except Exception:
+            pass
+    its.append(k)
     if state["k"] >= steps:
         sim = sph.Simulation.getCurrent()
-        print("RESULT", json.dumps({"n": sim.getFluidModel(0).numActiveParticles(), "ms": statistics.median(times[5:]),
+        fm = sim.getFluidModel(0)
+        rho0 = fm.getDensity0()
+        n = fm.numActiveParticles()
+        err = 100 * sum(max(fm.getDensity(i) - rho0, 0.0) for i in range(n)) / n / rho0
+        print("RESULT", json.dumps({"n": n, "ms": statistics.median(times[5:]), "err_measured": err,
               "its": statistics.mean(its[5:]) if its else None,
               "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}), flush=True)
         os._exit(0)          # pysplishsplash 2.19 segfaults in its teardown here
@@ -102,30 +121,35 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--radii", default="0.01,0.0063")
     ap.add_argument("--steps", type=int, default=100)
+    ap.add_argument("--solvers", default="dfsph,iisph")
     a = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="rk_bench_"))
     shutil.copy(BOX, tmp / "UnitBox.obj")
     env = dict(os.environ, OMP_NUM_THREADS="2")
     rows = []
-    for r in [float(v) for v in a.radii.split(",")]:
-        f = tmp / f"dambreak_{r}.json"
-        f.write_text(json.dumps(scene(r, str(tmp / "UnitBox.obj")), indent=1))
-        rk = _run(RANKINE, [str(f), str(a.steps)], env)
-        sp = _run(SPLISH, [str(f), str(a.steps), str(tmp / "out")],
-                  dict(env, LD_PRELOAD="/lib/x86_64-linux-gnu/libGLdispatch.so.0"))
-        rows.append((r, rk, sp))
-        print(f"# r={r}: rankine {rk}\n# r={r}: splishsplash {sp}", flush=True)
+    nan = float("nan")
+    for solver in a.solvers.split(","):
+        for r in [float(v) for v in a.radii.split(",")]:
+            f = tmp / f"dambreak_{solver}_{r}.json"
+            f.write_text(json.dumps(scene(r, str(tmp / "UnitBox.obj"), solver), indent=1))
+            rk = _run(RANKINE, [str(f), str(a.steps)], env)
+            sp = _run(SPLISH, [str(f), str(a.steps), str(tmp / "out")],
+                      dict(env, LD_PRELOAD="/lib/x86_64-linux-gnu/libGLdispatch.so.0"))
+            rows.append((solver, r, rk, sp))
+            print(f"# {solver} r={r}: rankine {rk}\n# {solver} r={r}: splishsplash {sp}", flush=True)
     print("\n| scene | particles (fluid / boundary) | solver | rankine ms/step | SPlisHSPlasH ms/step | ratio | "
-          "iterations/step (rk / sph) | rankine density err % | RSS MB (rk / sph) |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for r, rk, sp in rows:
-        ratio = rk.get("ms", float("nan")) / sp["ms"] if "ms" in sp and "ms" in rk else float("nan")
-        print(f"| dam break r={r} | {rk.get('n')} / {rk.get('nb')} | DFSPH | {rk.get('ms', float('nan')):.1f} | "
-              f"{sp.get('ms', float('nan')):.1f} | {ratio:.2f} | {rk.get('its', 0):.1f} / {sp.get('its') or float('nan'):.1f} | "
-              f"{rk.get('err', float('nan')):.4f} | {rk.get('rss_mb', 0):.0f} / {sp.get('rss_mb', 0):.0f} |")
-    for r, rk, sp in rows:
+          "iterations/step (rk / sph) | density err % measured (rk / sph) | rankine solver err % | RSS MB (rk / sph) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for solver, r, rk, sp in rows:
+        ratio = rk.get("ms", nan) / sp["ms"] if "ms" in sp and "ms" in rk else nan
+        print(f"| dam break r={r} | {rk.get('n')} / {rk.get('nb')} | {solver.upper()} | {rk.get('ms', nan):.1f} | "
+              f"{sp.get('ms', nan):.1f} | {ratio:.2f} | {rk.get('its', 0):.1f} / {sp.get('its') or nan:.1f} | "
+              f"{rk.get('err_measured', nan):.3f} / {sp.get('err_measured', nan):.3f} | {rk.get('err', nan):.4f} | "
+              f"{rk.get('rss_mb', 0):.0f} / {sp.get('rss_mb', 0):.0f} |")
+    for solver, r, rk, sp in rows:
         if "stages" in rk:
-            print(f"\nrankine stages at r={r} (median ms): " + ", ".join(f"{k} {v:.1f}" for k, v in rk["stages"].items()))
+            print(f"\nrankine {solver} stages at r={r} (median ms): "
+                  + ", ".join(f"{k} {v:.1f}" for k, v in rk["stages"].items()))
     print(f"\nmachine: {os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}, OMP_NUM_THREADS=2 / quadrants 2 threads")
 
 

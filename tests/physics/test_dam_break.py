@@ -3,8 +3,11 @@
 Fair criteria of ../shared/validation/README.md: front = largest x of fluid near the bed; after one
 global time shift |dT| <= 0.2, RMS relative error over 0.4 <= T <= 3.33 within 7 %, no point past
 12 %, never above the shallow-water bound Z <= 1 + 2T. Resolution: 12 particles across the column.
+The same criteria hold for every pressure solver: the surge is driven by gravity and limited by
+incompressibility, and WCSPH's ~1 % compression at this 0.11 m column does not change the front.
 """
 import numpy as np
+import pytest
 
 import rankine
 
@@ -14,8 +17,8 @@ A = 0.05715
 G = 9.81
 
 
-def _front_history(r):
-    sim = rankine.build("martin_moyce", {"Configuration.particleRadius": r})
+def _front_history(r, solver):
+    sim = rankine.build("martin_moyce", {"Configuration.particleRadius": r, "Configuration.simulationMethod": solver})
     T, Z = [0.0], [sim.positions()[:, 0].max() / A + r / A]
     while sim.t < 0.19:
         sim.step()
@@ -26,11 +29,12 @@ def _front_history(r):
     return np.array(T), np.array(Z)
 
 
-def test_surge_front_matches_martin_moyce():
+@pytest.mark.parametrize("solver", ["dfsph", "iisph", "wcsph"])
+def test_surge_front_matches_martin_moyce(solver):
     path = shared_dir() / "validation" / "martin_moyce_1952_n2_2_a2p25in_surge_table.csv"
     data = np.genfromtxt(path, delimiter=",", comments="#", skip_header=5)
     Te, Ze = data[:, 0], data[:, 1]
-    T, Z = _front_history(A / 24)
+    T, Z = _front_history(A / 24, solver)
     assert np.all(Z <= 1 + 2 * T + 1e-6), "front faster than the shallow-water (Ritter) bound"
     m = Te >= 0.4
     best = None

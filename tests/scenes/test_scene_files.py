@@ -42,6 +42,35 @@ def test_readable_names_and_overrides():
     assert ld.scene.FluidBlocks[0].end == [0.4, 0.5, 0.6]
 
 
+@pytest.mark.parametrize("method, name, block", [(4, "dfsph", "DFSPH"), (3, "iisph", "IISPH"), (0, "wcsph", "WCSPH")])
+def test_solver_selection_by_id_or_name_with_flat_and_block_settings(method, name, block):
+    """SPlisHSPlasH writes solver settings flat in Configuration; a per-solver block wins over them."""
+    cfg = {"particleRadius": 0.05, "boundaryHandlingMethod": 0, "simulationMethod": method,
+           "maxError": 0.07, "maxIterations": 33, "stiffness": 20000.0, block: {"minIterations": 3, "exponent": 2}}
+    scene = dict(_with(), Configuration=cfg)
+    for sel in (method, name, name.upper()):
+        scene["Configuration"]["simulationMethod"] = sel
+        assert load_scene(scene).scene.Configuration.simulationMethod == name
+    sim = rankine.build(scene)
+    assert sim.solver.name == name
+    p = sim.solver.p
+    if name == "wcsph":
+        assert (p.stiffness, p.exponent) == (20000.0, 2)
+    else:
+        assert (p.maxError, p.maxIterations, p.minIterations) == (0.07, 33, 3)
+    st = sim.step()
+    assert st["n_fluid"] == sim.fluid.n and np.isfinite(sim.positions()).all()
+
+
+def test_wcsph_fixed_step_above_acoustic_limit_is_warned():
+    cfg = {"particleRadius": 0.05, "boundaryHandlingMethod": 0, "simulationMethod": "wcsph", "cflMethod": 0,
+           "timeStepSize": 0.005}
+    ld = load_scene(dict(_with(), Configuration=cfg))
+    assert any("acoustic limit" in w and "timeStepSize" in w for w in ld.warnings)
+    cfg["timeStepSize"] = 0.0005                     # 0.4 * 0.1 / 18.7 = 2.1 ms
+    assert not any("acoustic" in w for w in load_scene(dict(_with(), Configuration=cfg)).warnings)
+
+
 def _write(tmp_path, scene, name="s.json"):
     p = tmp_path / name
     p.write_text(json.dumps(scene) if not isinstance(scene, str) else scene)
@@ -68,6 +97,9 @@ def _with(**changes):
     (_with(Configuration__particleRadius=-1), "Configuration.particleRadius"),
     (_with(Configuration__particleRadius="big"), "Configuration.particleRadius"),
     (_with(Configuration__simulationMethod=2), "simulationMethod: 'pbf' is not supported"),
+    (_with(Configuration__simulationMethod=1), "available: dfsph, iisph, wcsph"),
+    (_with(Configuration__WCSPH={"stiffness": -5}), "Configuration.WCSPH.stiffness"),
+    (_with(Configuration__IISPH={"maxIterations": 0}), "Configuration.IISPH.maxIterations"),
     (_with(Configuration__simulationMethod="sph9"), "unknown simulationMethod 'sph9'"),
     (_with(RigidBodies__0={"geometryFile": "nope.obj", "isWall": True}), "mesh file not found"),
     (_with(Materials=[{"viscosityMethod": 5}]), "viscosityMethod: 'peer2016' is not supported"),

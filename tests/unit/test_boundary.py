@@ -1,6 +1,7 @@
 """Akinci boundaries: the flat-wall numbers behind WALL_OFFSET_RADII, and a block at rest in a tank
 starting at rest density with boundary particles."""
 import numpy as np
+import pytest
 
 import rankine
 from rankine.geometry.mesh import box_mesh, offset_surface
@@ -32,11 +33,19 @@ def test_box_offset_and_sampling_cover_faces_edges_and_corners():
         assert np.min(np.linalg.norm(p - corner, axis=1)) < 1e-9
 
 
-def test_block_at_rest_in_tank_starts_at_rest_density():
-    sim = rankine.build("hydrostatic_tank", {"Configuration.particleRadius": 0.0125})
+@pytest.mark.parametrize("solver", ["dfsph", "iisph"])
+def test_block_at_rest_in_tank_starts_and_stays_at_rest_density(solver):
+    """The initial state (solver-independent) and 0.2 s later for each incompressible solver. WCSPH is
+    compressed by design (1.3 % at the bottom of this tank, plus ringing from the uncompressed start);
+    its density is checked against the Tait profile in tests/physics/test_hydrostatic.py instead."""
+    sim = rankine.build("hydrostatic_tank", {"Configuration.particleRadius": 0.0125,
+                                             "Configuration.simulationMethod": solver})
     sim.refresh_density()
-    rho = sim.densities() / sim.rho0
-    y = sim.positions()[:, 1]
-    deep = y < y.max() - sim.h          # particles whose kernel does not reach the free surface
-    assert abs(rho.mean() - 1) < 0.01
-    assert np.abs(rho[deep] - 1).max() < 0.01
+    for when in ("start", "after 0.2 s"):
+        rho = sim.densities() / sim.rho0
+        y = sim.positions()[:, 1]
+        deep = y < y.max() - sim.h          # particles whose kernel does not reach the free surface
+        assert abs(rho.mean() - 1) < 0.01, when
+        assert np.abs(rho[deep] - 1).max() < 0.01, when
+        while sim.t < 0.2:
+            sim.step()

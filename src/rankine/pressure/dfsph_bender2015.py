@@ -25,6 +25,8 @@ import quadrants as qd
 from ..kernels.cubic_spline import grad_w
 from ..particles.container import FieldSpec
 from ..registry import register
+from .density import apply_pressure, velocity_divergence
+from .solver import PressureSolver
 
 MIN_NEIGHBORS_DIVERGENCE = 20   # [DF] TimeStepDFSPH: particles with fewer neighbours get no divergence source
 WARM_START = 0.5                # [DF] warm start with half of the previous step's pressure
@@ -56,23 +58,6 @@ def _kernel_factor(n: qd.i32, x: qd.template(), m: qd.template(), nbr: qd.templa
         alpha[i] = a
 
 
-@qd.func
-def _velocity_divergence(i, x, v, m, nbr, cnt, xb, vb, vol, nbrb, cntb, h: qd.f32, rho0: qd.f32):
-    """D rho_i / Dt = sum_j m_j (v_i - v_j) . gradW_ij + sum_b rho0 V_b (v_i - v_b) . gradW_ib"""
-    xi = x[i]
-    vi = v[i]
-    s = 0.0
-    for k in range(cnt[i]):
-        j = nbr[i, k]
-        d = xi - x[j]
-        s += m[j] * (vi - v[j]).dot(grad_w(d, d.norm(), h))
-    for k in range(cntb[i]):
-        b = nbrb[i, k]
-        d = xi - xb[b]
-        s += rho0 * vol[b] * (vi - vb[b]).dot(grad_w(d, d.norm(), h))
-    return s
-
-
 @qd.kernel
 def _kernel_kappa(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), nbr: qd.template(),
                   cnt: qd.template(), xb: qd.template(), vb: qd.template(), vol: qd.template(), nbrb: qd.template(),
@@ -85,7 +70,7 @@ def _kernel_kappa(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(
     err = 0.0
     worst = 0.0
     for i in range(n):
-        d = _velocity_divergence(i, x, v, m, nbr, cnt, xb, vb, vol, nbrb, cntb, h, rho0)
+        d = velocity_divergence(i, x, v, m, nbr, cnt, xb, vb, vol, nbrb, cntb, h, rho0)
         e = 0.0
         if divergence:
             if cnt[i] + cntb[i] >= min_nbrs:
@@ -99,25 +84,9 @@ def _kernel_kappa(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(
 
 
 @qd.kernel
-def _kernel_apply_kappa(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), nbr: qd.template(),
-                        cnt: qd.template(), xb: qd.template(), vol: qd.template(), nbrb: qd.template(),
-                        cntb: qd.template(), h: qd.f32, rho0: qd.f32, dt: qd.f32, kappa: qd.template(),
-                        total: qd.template()):
-    # [BK17] eqs. 10-11: v_i -= dt (sum_j m_j (k_i + k_j) gradW_ij + sum_b rho0 V_b k_i gradW_ib)
+def _kernel_accumulate(n: qd.i32, kappa: qd.template(), total: qd.template()):
     for i in range(n):
-        xi = x[i]
-        ki = kappa[i]
-        acc = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(cnt[i]):
-            j = nbr[i, k]
-            d = xi - x[j]
-            acc += m[j] * (ki + kappa[j]) * grad_w(d, d.norm(), h)
-        for k in range(cntb[i]):
-            b = nbrb[i, k]
-            d = xi - xb[b]
-            acc += rho0 * vol[b] * ki * grad_w(d, d.norm(), h)
-        v[i] -= dt * acc
-        total[i] += ki
+        total[i] += kappa[i]
 
 
 @qd.kernel
@@ -134,14 +103,11 @@ def _kernel_pressure(n: qd.i32, total: qd.template(), rho: qd.template(), p: qd.
 
 
 @register("pressure", "dfsph")
-class DFSPH:
+class DFSPH(PressureSolver):
     """[BK15] DFSPH: hooks ``pre_forces`` (factor + divergence solve) and ``solve`` (density solve)."""
 
     name = "dfsph"
-
-    def __init__(self, params):
-        self.p = params
-        self.stats = {}
+    block = "DFSPH"
 
     def declare(self, fluid):
         fluid.add_field(FieldSpec("alpha", owner="dfsph", doc="DFSPH factor"))
@@ -171,9 +137,8 @@ class DFSPH:
             it += 1
 
     def _apply(self, sim, total):
-        f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
-        _kernel_apply_kappa(f.n, f["x"], f["v"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["volume"], nb.fb.nbr,
-                            nb.fb.cnt, sim.h, sim.rho0, sim.dt, f["kappa"], total)
+        apply_pressure(sim, sim.fluid["kappa"])
+        _kernel_accumulate(sim.fluid.n, sim.fluid["kappa"], total)
 
     def pre_forces(self, sim):
         f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors

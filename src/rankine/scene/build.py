@@ -9,7 +9,7 @@ from ..forces.viscosity_standard import StandardViscosity
 from ..forces.xsph import XSPH
 from ..geometry.mesh import GeometryError, box_mesh, load_mesh, offset_surface, place
 from ..geometry.sampling import lattice_box, sample_surface
-from ..pressure import dfsph_bender2015  # noqa: F401  (registers "dfsph")
+from .. import pressure  # noqa: F401  (registers the pressure solvers)
 from .load import LoadedScene, SceneError, load_scene
 
 MAX_PARTICLES = 50_000_000
@@ -95,7 +95,7 @@ def build(loaded: LoadedScene | dict | str, overrides=None):
         margin = 8 * r
         lo, hi = allp.min(axis=0) - margin, allp.max(axis=0) + margin
     solver_cls = registry.get("pressure", cfg.simulationMethod)
-    solver = solver_cls(cfg.DFSPH)
+    solver = solver_cls(getattr(cfg, solver_cls.block))
     return Simulation(x=x, v=v, particle_radius=r, rho0=material.density0, gravity=cfg.gravitation,
                       boundary_points=bx, boundary_body=bbody, solver=solver, stages=stages_for(scene, material),
                       config=cfg, domain=(lo, hi), meshes=meshes, sort_interval=cfg.sortInterval, scene=loaded)

@@ -36,7 +36,13 @@ KNOWN_IGNORED = {
     "": {"Simulation", "cameraPosition", "cameraLookat", "description"},
 }
 # flat solver keys that SPlisHSPlasH puts straight into Configuration
-FLAT_DFSPH = {"minIterations", "maxIterations", "maxError", "maxIterationsV", "maxErrorV", "enableDivergenceSolver"}
+# SPlisHSPlasH puts solver settings flat in Configuration; they go to every solver block that has
+# the key (an explicit block entry wins), so one scene runs with any simulationMethod.
+SOLVER_BLOCKS = {
+    "DFSPH": {"minIterations", "maxIterations", "maxError", "maxIterationsV", "maxErrorV", "enableDivergenceSolver"},
+    "IISPH": {"minIterations", "maxIterations", "maxError"},
+    "WCSPH": {"stiffness", "exponent"},
+}
 
 
 @dataclass
@@ -123,12 +129,15 @@ def _normalise(data: dict) -> dict:
     data = copy.deepcopy(data)
     cfg = data.get("Configuration")
     if isinstance(cfg, dict):
-        flat = {k: cfg.pop(k) for k in list(cfg) if k in FLAT_DFSPH}
-        if flat:
-            block = cfg.setdefault("DFSPH", {})
-            if isinstance(block, dict):
-                for k, v in flat.items():
-                    block.setdefault(k, v)
+        keys = set().union(*SOLVER_BLOCKS.values())
+        flat = {k: cfg.pop(k) for k in list(cfg) if k in keys}
+        for name, allowed in SOLVER_BLOCKS.items():
+            mine = {k: v for k, v in flat.items() if k in allowed}
+            if mine:
+                block = cfg.setdefault(name, {})
+                if isinstance(block, dict):
+                    for k, v in mine.items():
+                        block.setdefault(k, v)
         rho0 = cfg.get("density0")
         if rho0 is not None and isinstance(data.get("Materials"), list):
             for m in data["Materials"]:
@@ -176,7 +185,8 @@ def _unknown_keys(model, path: str, section: str, out: list[str]):
 
 
 def _unsupported(scene: Scene, source: str, warnings: list[str]):
-    from .. import registry
+    from .. import pressure, registry  # noqa: F401  (importing pressure registers the solvers)
+    from ..pressure.wcsph_becker2007 import sound_speed
 
     cfg = scene.Configuration
     if cfg.simulationMethod not in registry.names("pressure"):
@@ -187,6 +197,13 @@ def _unsupported(scene: Scene, source: str, warnings: list[str]):
                         "walls are sampled with Akinci et al. 2012 boundary particles instead")
     if (cfg.model_extra or {}).get("sim2D"):
         raise SceneError(f"{source}: Configuration.sim2D: 2-D simulation is not supported")
+    if cfg.simulationMethod == "wcsph" and cfg.cflMethod == 0 and scene.FluidBlocks:
+        c = sound_speed(cfg.WCSPH.stiffness, cfg.WCSPH.exponent, scene.material(scene.FluidBlocks[0].id).density0)
+        limit = 0.4 * 2 * cfg.particleRadius / c
+        if cfg.timeStepSize > limit:
+            warnings.append(f"Configuration.timeStepSize {cfg.timeStepSize:g} s is above WCSPH's acoustic limit "
+                            f"0.4 (2r) / c = {limit:.3g} s (speed of sound c = {c:.3g} m/s); it will likely blow up "
+                            "(use cflMethod 1, which accounts for c)")
     if cfg.cflMethod == 2:
         warnings.append("Configuration.cflMethod 2: the iteration-count part is not implemented; plain CFL (1) is used")
     for name in ("FluidModels", "Emitters", "AnimationFields", "TargetVelocityMotorHingeJoints"):

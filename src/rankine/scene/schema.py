@@ -46,11 +46,24 @@ class DFSPHParams(_Block):
     enableDivergenceSolver: bool = True
 
 
+class IISPHParams(_Block):
+    """[II14] IISPH solver settings; the error in percent of rho0 (relaxation 0.5 and warm start 0.5 are fixed)."""
+    minIterations: int = Field(2, ge=0, description="minimum pressure iterations")
+    maxIterations: int = Field(100, ge=1, description="maximum pressure iterations")
+    maxError: float = Field(0.01, gt=0, description="average density error to stop at [% of rho0]")
+
+
+class WCSPHParams(_Block):
+    """[BT07] Tait equation of state p = stiffness ((rho/rho0)^exponent - 1)."""
+    stiffness: float = Field(50000.0, gt=0, description="Tait stiffness k [Pa]")
+    exponent: float = Field(7.0, ge=1, description="Tait exponent gamma [-]")
+
+
 class ConfigBlock(_Block):
     particleRadius: float = Field(0.025, gt=0, description="particle radius r [m]; spacing 2r, support 4r")
     timeStepSize: float = Field(0.001, gt=0, description="(initial) time step [s]")
     gravitation: Vec3 = Field(default_factory=lambda: [0.0, -9.81, 0.0], description="[m/s^2]")
-    simulationMethod: str = Field("dfsph", description="pressure solver: 4/'dfsph' (3 'iisph', 0 'wcsph' later)")
+    simulationMethod: str = Field("dfsph", description="pressure solver: 4 'dfsph', 3 'iisph', 0 'wcsph'")
     boundaryHandlingMethod: str = Field("volume_maps", description="0 'akinci2012' (the only one implemented)")
     cflMethod: Literal[0, 1, 2] = Field(1, description="0 fixed dt, 1 CFL, 2 CFL (iteration-based part not implemented)")
     cflFactor: float = Field(0.5, gt=0)
@@ -66,6 +79,8 @@ class ConfigBlock(_Block):
     sortInterval: int = Field(25, ge=1, description="re-sort particles by grid cell every N steps (rankine key)")
     domain: list[Vec3] | None = Field(None, description="[[xmin,ymin,zmin],[xmax,ymax,zmax]] search domain [m] (rankine key; default: bounds of the scene + margin)")
     DFSPH: DFSPHParams = Field(default_factory=DFSPHParams)
+    IISPH: IISPHParams = Field(default_factory=IISPHParams)
+    WCSPH: WCSPHParams = Field(default_factory=WCSPHParams)
 
     @field_validator("simulationMethod", mode="before")
     @classmethod

@@ -1,7 +1,10 @@
 """Time step: fixed, or the CFL condition as SPlisHSPlasH applies it.
 
-dt = cflFactor * 0.4 * (2 r) / max_i |v_i + dt a_i|, clamped to [cflMinTimeStepSize,
-cflMaxTimeStepSize] ([DF] TimeStep::computeTimeStepSize). cflMethod 0 keeps timeStepSize.
+dt = cflFactor * 0.4 * (2 r) / (max_i |v_i + dt a_i| + c), clamped to [cflMinTimeStepSize,
+cflMaxTimeStepSize] ([DF] TimeStep::computeTimeStepSize). c is the solver's signal speed: 0 for
+DFSPH and IISPH (exactly SPlisHSPlasH's rule), the speed of sound for WCSPH, whose explicit pressure
+must resolve sound (SPlisHSPlasH leaves that to the user; a too-large step explodes). For WCSPH the
+acoustic bound wins over cflMinTimeStepSize. cflMethod 0 keeps timeStepSize.
 """
 from __future__ import annotations
 
@@ -49,7 +52,11 @@ class TimeStepper:
             raise InstabilityError(f"non-finite velocity at step {sim.step_count}, t = {sim.t:.6g} s")
         if self.method == 0:
             return sim.dt
-        if self.max_speed < 1e-12:
+        c = sim.solver.sound_speed(sim)
+        speed = self.max_speed + c
+        if speed < 1e-12:
             return self.dt_max
-        dt = self.factor * CFL_CONSTANT * self.diameter / self.max_speed
-        return min(max(dt, self.dt_min), self.dt_max)
+        dt = min(max(self.factor * CFL_CONSTANT * self.diameter / speed, self.dt_min), self.dt_max)
+        if c > 0:
+            dt = min(dt, self.factor * CFL_CONSTANT * self.diameter / speed)
+        return dt

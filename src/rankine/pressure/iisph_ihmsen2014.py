@@ -1,0 +1,185 @@
+"""Implicit incompressible SPH (IISPH).
+
+[II14] M. Ihmsen, J. Cornelis, B. Solenthaler, C. Horvath, M. Teschner, "Implicit incompressible
+       SPH", IEEE TVCG 20(3), 2014 (Algorithm 1 and eqs. 5-16).
+[AIA+12] N. Akinci et al., "Versatile rigid-fluid coupling for incompressible SPH", SIGGRAPH 2012.
+
+Step order (../shared/ALGORITHM.md section 5): the skeleton has already computed densities, the
+non-pressure accelerations and v_adv = v + dt a (the fluid's ``v``). ``solve`` then
+
+  predict advection, per particle i (psi_b = rho0 V_b is a boundary sample's mass):
+    d_ii   = -dt^2 (sum_j m_j / rho_i^2 gradW_ij + sum_b psi_b / rho_i^2 gradW_ib)
+    rho_adv = rho_i + dt D rho_i/Dt (v_adv)
+    a_ii   = sum_j m_j (d_ii - d_ji) . gradW_ij + sum_b psi_b d_ii . gradW_ib,
+             d_ji = -dt^2 m_i / rho_i^2 gradW_ji
+    p^0    = 0.5 p_last (warm start)
+  relaxed Jacobi, omega = 0.5, until the average compression <= maxError % of rho0 (at least
+  minIterations, at most maxIterations):
+    sum_j d_ij p_j = -dt^2 sum_j m_j p_j / rho_j^2 gradW_ij                          (first pass)
+    s_i  = sum_j m_j (sum d_ij p_j|_i - d_jj p_j - (sum d_jk p_k|_j - d_ji p_i)) . gradW_ij
+           + sum_b psi_b sum d_ij p_j|_i . gradW_ib
+    p_i <- max((1 - omega) p_i + omega / a_ii (rho0 - rho_adv_i - s_i), 0)           (second pass)
+    predicted compression e_i = max(rho_adv_i + a_ii p_i + s_i - rho0, 0) where p_i > 0, else 0
+  integration: v = v_adv + dt a_p with a_p = -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) gradW_ij
+  - sum_b psi_b p_i/rho_i^2 gradW_ib (the pressure force shared with DFSPH and WCSPH).
+
+The pressure is the [II14] form with dt^2 inside d_ii; SPlisHSPlasH's normalised densities and dt^2
+pulled out are the same iteration. The two Jacobi passes read only the previous iterate (double
+buffer), so an iteration is deterministic and independent of the thread count.
+"""
+from __future__ import annotations
+
+import quadrants as qd
+
+from ..kernels.cubic_spline import grad_w
+from ..particles.container import FieldSpec
+from ..registry import register
+from .density import apply_pressure, velocity_divergence
+from .solver import PressureSolver
+
+OMEGA = 0.5          # [II14] relaxation
+WARM_START = 0.5     # [II14] / SPlisHSPlasH: p^0 = 0.5 p_last
+EPS_AII = 1.0e-9     # a particle without neighbours has a_ii = 0 and no pressure
+
+
+@qd.kernel
+def _kernel_predict_advection(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), nbr: qd.template(),
+                              cnt: qd.template(), xb: qd.template(), vb: qd.template(), vol: qd.template(),
+                              nbrb: qd.template(), cntb: qd.template(), h: qd.f32, rho0: qd.f32, dt: qd.f32,
+                              rho: qd.template(), dii: qd.template(), aii: qd.template(), rho_adv: qd.template(),
+                              p: qd.template(), warm: qd.f32):
+    dt2 = dt * dt
+    for i in range(n):
+        xi = x[i]
+        inv2 = 1.0 / (rho[i] * rho[i])
+        d = qd.Vector([0.0, 0.0, 0.0])
+        for k in range(cnt[i]):
+            j = nbr[i, k]
+            r = xi - x[j]
+            d -= dt2 * m[j] * inv2 * grad_w(r, r.norm(), h)
+        for k in range(cntb[i]):
+            b = nbrb[i, k]
+            r = xi - xb[b]
+            d -= dt2 * rho0 * vol[b] * inv2 * grad_w(r, r.norm(), h)
+        a = 0.0
+        for k in range(cnt[i]):
+            j = nbr[i, k]
+            r = xi - x[j]
+            g = grad_w(r, r.norm(), h)
+            dji = dt2 * m[i] * inv2 * g                     # -dt^2 m_i/rho_i^2 gradW_ji
+            a += m[j] * (d - dji).dot(g)
+        for k in range(cntb[i]):
+            b = nbrb[i, k]
+            r = xi - xb[b]
+            a += rho0 * vol[b] * d.dot(grad_w(r, r.norm(), h))
+        dii[i] = d
+        aii[i] = a
+        rho_adv[i] = rho[i] + dt * velocity_divergence(i, x, v, m, nbr, cnt, xb, vb, vol, nbrb, cntb, h, rho0)
+        p[i] = warm * p[i]
+
+
+@qd.kernel
+def _kernel_dij_p(n: qd.i32, x: qd.template(), m: qd.template(), nbr: qd.template(), cnt: qd.template(), h: qd.f32,
+                  dt: qd.f32, rho: qd.template(), p: qd.template(), dij_p: qd.template()):
+    dt2 = dt * dt
+    for i in range(n):
+        xi = x[i]
+        s = qd.Vector([0.0, 0.0, 0.0])
+        for k in range(cnt[i]):
+            j = nbr[i, k]
+            r = xi - x[j]
+            s -= dt2 * m[j] * p[j] / (rho[j] * rho[j]) * grad_w(r, r.norm(), h)
+        dij_p[i] = s
+
+
+@qd.kernel
+def _kernel_jacobi(n: qd.i32, x: qd.template(), m: qd.template(), nbr: qd.template(), cnt: qd.template(),
+                   xb: qd.template(), vol: qd.template(), nbrb: qd.template(), cntb: qd.template(), h: qd.f32,
+                   rho0: qd.f32, dt: qd.f32, rho: qd.template(), dii: qd.template(), aii: qd.template(),
+                   rho_adv: qd.template(), dij_p: qd.template(), p: qd.template(), p_next: qd.template(),
+                   omega: qd.f32) -> qd.types.vector(2, qd.f32):
+    dt2 = dt * dt
+    err = 0.0
+    worst = 0.0
+    for i in range(n):
+        xi = x[i]
+        pi = p[i]
+        ci = dij_p[i]
+        inv2 = 1.0 / (rho[i] * rho[i])
+        s = 0.0
+        for k in range(cnt[i]):
+            j = nbr[i, k]
+            r = xi - x[j]
+            g = grad_w(r, r.norm(), h)
+            dji = dt2 * m[i] * inv2 * g
+            s += m[j] * (ci - dii[j] * p[j] - (dij_p[j] - dji * pi)).dot(g)
+        for k in range(cntb[i]):
+            b = nbrb[i, k]
+            r = xi - xb[b]
+            s += rho0 * vol[b] * ci.dot(grad_w(r, r.norm(), h))
+        a = aii[i]
+        pn = 0.0
+        if qd.abs(a) > EPS_AII * dt2:
+            pn = qd.max((1.0 - omega) * pi + omega / a * (rho0 - rho_adv[i] - s), 0.0)
+        e = 0.0
+        if pn > 0.0:
+            e = qd.max(rho_adv[i] + a * pn + s - rho0, 0.0)
+        p_next[i] = pn
+        err += e
+        qd.atomic_max(worst, e)
+    return qd.Vector([err, worst])
+
+
+@qd.kernel
+def _kernel_finish(n: qd.i32, latest: qd.template(), rho: qd.template(), p: qd.template(), kappa: qd.template(),
+                   p_out: qd.template()):
+    for i in range(n):
+        pi = latest[i]
+        p[i] = pi
+        p_out[i] = pi
+        kappa[i] = pi / (rho[i] * rho[i])
+
+
+@register("pressure", "iisph")
+class IISPH(PressureSolver):
+    """[II14] IISPH: one hook, ``solve`` (predict advection, relaxed Jacobi, pressure force)."""
+
+    name = "iisph"
+    block = "IISPH"
+
+    def declare(self, fluid):
+        fluid.add_field(FieldSpec("iisph_p", persistent=True, owner="iisph", unit="Pa",
+                                  doc="pressure iterate (the last step's warm-starts the next)"))
+        fluid.add_field(FieldSpec("iisph_p_next", owner="iisph", unit="Pa", doc="Jacobi double buffer"))
+        fluid.add_field(FieldSpec("iisph_dii", dim=3, owner="iisph", doc="d_ii [m / Pa]"))
+        fluid.add_field(FieldSpec("iisph_dij_p", dim=3, owner="iisph", unit="m", doc="sum_j d_ij p_j"))
+        fluid.add_field(FieldSpec("iisph_aii", owner="iisph", doc="diagonal a_ii [kg/m^3 / Pa]"))
+        fluid.add_field(FieldSpec("iisph_rho_adv", owner="iisph", unit="kg/m^3", doc="predicted density"))
+        fluid.add_field(FieldSpec("kappa", owner="iisph", doc="p / rho^2 of the final pressure"))
+
+    def solve(self, sim):
+        f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
+        n, dt = f.n, sim.dt
+        if n == 0:
+            return
+        p, p_next = f["iisph_p"], f["iisph_p_next"]     # swapped after every iteration
+        _kernel_predict_advection(n, f["x"], f["v"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["v"], b["volume"],
+                                  nb.fb.nbr, nb.fb.cnt, sim.h, sim.rho0, dt, f["rho"], f["iisph_dii"], f["iisph_aii"],
+                                  f["iisph_rho_adv"], p, WARM_START)
+        eta = self.p.maxError / 100.0 * sim.rho0
+        it = 0
+        avg = worst = 0.0
+        while True:
+            _kernel_dij_p(n, f["x"], f["m"], nb.ff.nbr, nb.ff.cnt, sim.h, dt, f["rho"], p, f["iisph_dij_p"])
+            s = _kernel_jacobi(n, f["x"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["volume"], nb.fb.nbr, nb.fb.cnt,
+                               sim.h, sim.rho0, dt, f["rho"], f["iisph_dii"], f["iisph_aii"], f["iisph_rho_adv"],
+                               f["iisph_dij_p"], p, p_next, OMEGA)
+            it += 1
+            avg, worst = float(s[0]) / n, float(s[1])
+            if (avg <= eta and it >= self.p.minIterations) or it >= self.p.maxIterations:
+                break
+            p, p_next = p_next, p
+        _kernel_finish(n, p_next, f["rho"], f["iisph_p"], f["kappa"], f["p"])
+        apply_pressure(sim, f["kappa"])
+        self.stats.update(pressure_iterations=it, density_error_avg=100.0 * avg / sim.rho0,
+                          density_error_max=100.0 * worst / sim.rho0, divergence_iterations=0, divergence_error=0.0)
