@@ -20,7 +20,7 @@ def check_output_dir(out: Path, loaded, force: bool) -> None:
         old = json.loads(sj.read_text())
     except (OSError, json.JSONDecodeError):
         old = None
-    if old != loaded.scene.model_dump(mode="json"):
+    if old != loaded.scene.model_dump(mode="json", by_alias=True):
         raise OutputExistsError(f"{out} already holds the output of a different scene; "
                                 "choose another -o directory or pass --force")
 

@@ -91,7 +91,7 @@ def write_static(out: Path, sim) -> None:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     if sim.scene is not None:
-        resolved = sim.scene.scene.model_dump(mode="json")
+        resolved = sim.scene.scene.model_dump(mode="json", by_alias=True)
         (out / "scene.json").write_text(json.dumps(resolved, indent=2))
     write_meshes_vtu(out / "boundary.vtu", sim.meshes)
     b = sim.boundary.set

@@ -19,7 +19,10 @@ non-pressure accelerations and v_adv = v + dt a (the fluid's ``v``). ``solve`` t
     s_i  = sum_j m_j (sum d_ij p_j|_i - d_jj p_j - (sum d_jk p_k|_j - d_ji p_i)) . gradW_ij
            + sum_b psi_b sum d_ij p_j|_i . gradW_ib
     p_i <- max((1 - omega) p_i + omega / a_ii (rho0 - rho_adv_i - s_i), 0)           (second pass)
-    predicted compression e_i = max(rho_adv_i + a_ii p_i + s_i - rho0, 0) where p_i > 0, else 0
+  The error is the true linear residual of the current iterate, measured in the same pass before the
+  update: rho_i(p) = rho_adv_i + a_ii p_i + s_i is the density that pressure field p gives, and
+  e_i = max(rho_i(p) - rho0, 0) over every particle (DFSPH's measure). SPlisHSPlasH instead counts
+  only particles with p_i > 0 and mixes the new p_i with the old p_j, which under-reports.
   integration: v = v_adv + dt a_p with a_p = -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) gradW_ij
   - sum_b psi_b p_i/rho_i^2 gradW_ib (the pressure force shared with DFSPH and WCSPH).
 
@@ -118,12 +121,10 @@ def _kernel_jacobi(n: qd.i32, x: qd.template(), m: qd.template(), nbr: qd.templa
             r = xi - xb[b]
             s += rho0 * vol[b] * ci.dot(grad_w(r, r.norm(), h))
         a = aii[i]
+        e = qd.max(rho_adv[i] + a * pi + s - rho0, 0.0)      # residual of the current iterate
         pn = 0.0
         if qd.abs(a) > EPS_AII * dt2:
             pn = qd.max((1.0 - omega) * pi + omega / a * (rho0 - rho_adv[i] - s), 0.0)
-        e = 0.0
-        if pn > 0.0:
-            e = qd.max(rho_adv[i] + a * pn + s - rho0, 0.0)
         p_next[i] = pn
         err += e
         qd.atomic_max(worst, e)
@@ -174,12 +175,12 @@ class IISPH(PressureSolver):
             s = _kernel_jacobi(n, f["x"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["volume"], nb.fb.nbr, nb.fb.cnt,
                                sim.h, sim.rho0, dt, f["rho"], f["iisph_dii"], f["iisph_aii"], f["iisph_rho_adv"],
                                f["iisph_dij_p"], p, p_next, OMEGA)
-            it += 1
-            avg, worst = float(s[0]) / n, float(s[1])
+            avg, worst = float(s[0]) / n, float(s[1])      # of p, the iterate before this update
             if (avg <= eta and it >= self.p.minIterations) or it >= self.p.maxIterations:
                 break
             p, p_next = p_next, p
-        _kernel_finish(n, p_next, f["rho"], f["iisph_p"], f["kappa"], f["p"])
+            it += 1
+        _kernel_finish(n, p, f["rho"], f["iisph_p"], f["kappa"], f["p"])
         apply_pressure(sim, f["kappa"])
         self.stats.update(pressure_iterations=it, density_error_avg=100.0 * avg / sim.rho0,
                           density_error_max=100.0 * worst / sim.rho0, divergence_iterations=0, divergence_error=0.0)

@@ -65,8 +65,30 @@ def boundary_geometry(loaded: LoadedScene, r: float):
     return np.concatenate(pts), np.concatenate(body), meshes
 
 
+def turbulence_model(material, spacing: float):
+    """The material's vorticity method as a stage, or None."""
+    from ..turbulence.micropolar_bender2017 import Micropolar
+    from ..turbulence.rankine_wang2020 import RankineRefinement
+    from ..turbulence.vorticity_confinement import VorticityConfinement
+    from ..turbulence.vorticity_refinement_liu2021 import VorticityRefinement
+
+    method, p = material.vorticityMethod, material.vorticity_params()
+    if method == "rankine":
+        return RankineRefinement(p, spacing)
+    return {"micropolar": Micropolar, "vorticity_confinement": VorticityConfinement,
+            "vorticity_refinement": VorticityRefinement}.get(method, lambda p: None)(p)
+
+
 def stages_for(scene, material) -> list:
+    """Gravity (it starts the accelerations), the turbulence model (the first non-pressure model, as
+    in SPlisHSPlasH), viscosity, XSPH."""
     stages = [Gravity(scene.Configuration.gravitation)]
+    model = turbulence_model(material, 2.0 * scene.Configuration.particleRadius)
+    if model is not None:
+        stages.append(model)
+    elif scene.Configuration.computeVorticity:
+        from ..diagnostics.vorticity import VorticityDiagnostic
+        stages.append(VorticityDiagnostic())
     if material.viscosityMethod == "standard" and (material.viscosity > 0 or material.viscosityBoundary > 0):
         stages.append(StandardViscosity(material.viscosity, material.viscosityBoundary))
     if material.viscosityMethod == "xsph" and (material.viscosity > 0 or material.viscosityBoundary > 0):

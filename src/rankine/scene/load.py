@@ -23,13 +23,14 @@ class SceneError(ValueError):
 
 # SPlisHSPlasH keys that mean something there but nothing (yet) here; accepted without warning.
 KNOWN_IGNORED = {
-    "Configuration": {"numberOfStepsPerRenderUpdate", "velocityUpdateMethod", "stiffness", "exponent",
+    "Configuration": {"numberOfStepsPerRenderUpdate", "velocityUpdateMethod",
                       "enableZSort", "enableRigidBodyExport", "enableRigidBodyVTKExport", "enableStateExport",
                       "stateExportFPS", "renderWalls", "cameraPosition", "cameraLookat", "pause", "pauseAt",
-                      "enableAsyncExport", "enableObjectSplitting", "sim2D", "IISPH", "WCSPH"},
+                      "enableAsyncExport", "enableObjectSplitting", "sim2D"},
     "Materials": {"colorMapType", "colorField", "renderMinValue", "renderMaxValue", "maxEmitterParticles",
                   "emitterReuseParticles", "emitterBoxMin", "emitterBoxMax", "surfaceTensionMethod",
-                  "elasticityMethod", "dragMethod", "Standard viscosity"},
+                  "elasticityMethod", "dragMethod", "Standard viscosity", "vorticity", "viscosityOmega",
+                  "inertiaInverse", "kinematicViscosity", "kinetmaticViscosity"},
     "RigidBodies": {"color", "mapThickness", "mapResolution", "samplingMode", "friction", "restitution",
                     "density", "id", "invertSDF", "isStatic"},
     "FluidBlocks": {"visMesh", "mode"},
@@ -84,9 +85,27 @@ def parse_value(text: str) -> Any:
         return text
 
 
+def _key_parts(key: str) -> list[str]:
+    """Split a --set path at dots, keeping block names that contain dots ("Wang et al. 2020") whole."""
+    from .schema import VORTICITY_BLOCKS
+
+    dotted = sorted(VORTICITY_BLOCKS.values(), key=len, reverse=True)
+    parts, rest = [], key
+    while rest:
+        name = next((d for d in dotted if rest == d or rest.startswith(d + ".")), None)
+        if name is None:
+            name = rest.split(".", 1)[0]
+        parts.append(name)
+        rest = rest[len(name) + 1:]
+    if key.endswith("."):
+        parts.append("")
+    return parts
+
+
 def apply_override(data: dict, key: str, value: Any) -> None:
-    """Set ``Configuration.particleRadius`` or ``FluidBlocks.0.end`` style paths in place."""
-    parts = key.split(".")
+    """Set ``Configuration.particleRadius``, ``FluidBlocks.0.end`` or
+    ``Materials.0.Wang et al. 2020.beta`` style paths in place."""
+    parts = _key_parts(key)
     if not key or any(p == "" for p in parts):
         raise SceneError(f"--set {key}: not a key path (use Block.key or Block.index.key)")
     node: Any = data
@@ -146,12 +165,45 @@ def _normalise(data: dict) -> dict:
     mats = data.get("Materials")
     if isinstance(mats, list):
         for m in mats:
-            block = m.get("Standard viscosity") if isinstance(m, dict) else None
+            if not isinstance(m, dict):
+                continue
+            block = m.get("Standard viscosity")
             if isinstance(block, dict):
                 for k in ("viscosity", "viscosityBoundary"):
                     if k in block:
                         m.setdefault(k, block[k])
+            _vorticity_block(m)
     return data
+
+
+VORTICITY_FLAT = {"vorticity", "viscosityOmega", "inertiaInverse", "kinematicViscosity", "kinetmaticViscosity",
+                  "beta"}
+
+
+def _vorticity_block(m: dict):
+    """SPlisHSPlasH writes the vorticity method's parameters flat in the material ("vorticity" means
+    nu_t, epsilon or the refinement coefficient depending on the method); move them into the selected
+    method's block (an entry in the block wins). SPlisHSPlasH's spelling kinetmaticViscosity is accepted."""
+    from .schema import VORTICITY_BLOCKS, VORTICITY_METHODS, VORTICITY_NAMES_ONLY, _method_name
+
+    for block in VORTICITY_BLOCKS.values():
+        b = m.get(block)
+        if isinstance(b, dict) and "kinetmaticViscosity" in b:
+            b.setdefault("kinematicViscosity", b.pop("kinetmaticViscosity"))
+    try:
+        method = _method_name(m.get("vorticityMethod", 0), VORTICITY_METHODS, "vorticityMethod", VORTICITY_NAMES_ONLY)
+    except ValueError:
+        return                                   # reported by validation, with its place
+    flat = {k: m.pop(k) for k in list(m) if k in VORTICITY_FLAT}
+    if method == "none" or not flat:
+        m.update(flat)                           # left for the unknown-key warnings
+        return
+    if "kinetmaticViscosity" in flat:
+        flat.setdefault("kinematicViscosity", flat.pop("kinetmaticViscosity"))
+    b = m.setdefault(VORTICITY_BLOCKS[method], {})
+    if isinstance(b, dict):
+        for k, v in flat.items():
+            b.setdefault(k, v)
 
 
 def _format_validation(exc: ValidationError, source: str) -> str:
@@ -213,8 +265,8 @@ def _unsupported(scene: Scene, source: str, warnings: list[str]):
         if m.viscosityMethod not in ("none", "standard", "xsph"):
             raise SceneError(f"{source}: Materials.{i}.viscosityMethod: {m.viscosityMethod!r} is not supported; "
                              "available: 0 'none', 1 'standard', 2 'xsph'")
-        if m.vorticityMethod != "none":
-            raise SceneError(f"{source}: Materials.{i}.vorticityMethod: {m.vorticityMethod!r} is not supported yet")
+        if m.vorticityMethod == "rankine":
+            _rankine_stability(scene, m, i, warnings)
         for k in ("surfaceTensionMethod", "elasticityMethod", "dragMethod"):
             if (m.model_extra or {}).get(k, 0) not in (0, None, "none"):
                 raise SceneError(f"{source}: Materials.{i}.{k}: not supported")
@@ -232,6 +284,32 @@ def _unsupported(scene: Scene, source: str, warnings: list[str]):
             raise SceneError(f"{source}: RigidBodies.{i}.isAnimated: animated bodies are not supported yet")
     if not scene.FluidBlocks:
         raise SceneError(f"{source}: FluidBlocks: the scene has no fluid")
+
+
+def _rankine_stability(scene: Scene, m, i: int, warnings: list[str]):
+    """Warn when the Rankine refinement's per-step gain bound 2.24 (r_c/d)^2 exceeds 1 at the largest
+    step the scene can take (ALGORITHM.md section 6)."""
+    from ..turbulence.rankine_wang2020 import core_radius, gain_bound, stable_core_radius
+
+    cfg = scene.Configuration
+    p = m.rankine
+    dt = cfg.timeStepSize if cfg.cflMethod == 0 else max(cfg.cflMaxTimeStepSize, cfg.timeStepSize)
+    d = 2.0 * cfg.particleRadius
+    rc = core_radius(p.beta, p.kinematicViscosity, dt)
+    g = gain_bound(rc, d)
+    if g <= 1.0:
+        return
+    stable = stable_core_radius(d)
+    where = f"Materials.{i}.Wang et al. 2020"
+    if p.limitCoreRadius:
+        warnings.append(f"{where}: r_c = beta sqrt(4 alpha nu dt) = {rc * 1e3:.3g} mm at dt = {dt:g} s would restore "
+                        f"up to {g:.2f}x the lost vorticity per step (gain bound 2.24 (r_c/d)^2 > 1, d = {d:g} m); "
+                        f"r_c is limited to the stable {stable * 1e3:.3g} mm ({stable / rc:.0%} of it, as if "
+                        f"beta = {p.beta * stable / rc:.3g}). limitCoreRadius: false turns the limit off")
+    else:
+        warnings.append(f"{where}: r_c = {rc * 1e3:.3g} mm at dt = {dt:g} s gives a gain bound 2.24 (r_c/d)^2 = "
+                        f"{g:.2f} > 1 (d = {d:g} m) and limitCoreRadius is false: vorticity can grow step by step "
+                        f"(stable r_c <= {stable * 1e3:.3g} mm)")
 
 
 def load_scene(source: str | Path | dict, overrides: Iterable[str] | dict | None = None) -> LoadedScene:

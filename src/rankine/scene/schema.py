@@ -18,17 +18,18 @@ BOUNDARY_METHODS = {0: "akinci2012", 1: "density_maps", 2: "volume_maps"}
 VISCOSITY_METHODS = {0: "none", 1: "standard", 2: "xsph", 3: "bender2017", 4: "peer2015",
                      5: "peer2016", 6: "takahashi2015", 7: "weiler2018"}
 VORTICITY_METHODS = {0: "none", 1: "micropolar", 2: "vorticity_confinement", 3: "vorticity_refinement"}
+VORTICITY_NAMES_ONLY = ("rankine",)      # ours: a name, no SPlisHSPlasH id
 
 
-def _method_name(value: Any, table: dict[int, str], key: str) -> str:
-    names = set(table.values())
+def _method_name(value: Any, table: dict[int, str], key: str, extra: tuple[str, ...] = ()) -> str:
+    names = set(table.values()) | set(extra)
     if isinstance(value, bool):
         raise ValueError(f"{key} must be an id or a name, got {value!r}")
     if isinstance(value, (int, float)) and float(value).is_integer() and int(value) in table:
         return table[int(value)]
     if isinstance(value, str) and value.lower() in names:
         return value.lower()
-    choices = ", ".join(f"{k} / {v!r}" for k, v in table.items())
+    choices = ", ".join([f"{k} / {v!r}" for k, v in table.items()] + [repr(e) for e in extra])
     raise ValueError(f"unknown {key} {value!r}; known: {choices}")
 
 
@@ -78,6 +79,7 @@ class ConfigBlock(_Block):
     density0: float | None = Field(None, gt=0, description="rest density [kg/m^3] (older files put it here)")
     sortInterval: int = Field(25, ge=1, description="re-sort particles by grid cell every N steps (rankine key)")
     domain: list[Vec3] | None = Field(None, description="[[xmin,ymin,zmin],[xmax,ymax,zmax]] search domain [m] (rankine key; default: bounds of the scene + margin)")
+    computeVorticity: bool = Field(False, description="rankine key: compute the SPH curl (frames: vorticity; stats: enstrophy) without a turbulence model")
     DFSPH: DFSPHParams = Field(default_factory=DFSPHParams)
     IISPH: IISPHParams = Field(default_factory=IISPHParams)
     WCSPH: WCSPHParams = Field(default_factory=WCSPHParams)
@@ -107,6 +109,40 @@ class ConfigBlock(_Block):
         return self
 
 
+class RankineParams(_Block):
+    """[P] Wang et al. 2020, the Rankine-vortex refinement (turbulence/rankine_wang2020.py); defaults
+    from ../shared/ALGORITHM.md section 12."""
+    beta: float = Field(0.6, ge=0, le=1, description="core-radius factor beta [-]: r_c = beta sqrt(4 alpha nu dt) (paper default 0.6)")
+    kinematicViscosity: float = Field(0.05, ge=0, description="nu [m^2/s] of eq. 2 and of r_c (a graphics-scale viscosity; water's 1e-6 does nothing)")
+    core: bool = Field(True, description="solid-body core branch phi = 1 for r <= r_c (false: eq. 6 alone)")
+    idealModel: Literal["eq2", "frozen"] = Field("eq2", description="omega_ideal from eq. 2, or the stored vorticity alone (ablation)")
+    limitCoreRadius: bool = Field(True, description="limit r_c to the stable d/sqrt(2.24) (false: literal method; the warning stays)")
+
+
+class MicropolarParams(_Block):
+    """[BKKW17] Bender et al. 2017 micropolar model, SPlisHSPlasH names and defaults."""
+    vorticity: float = Field(0.01, ge=0, description="nu_t, vorticity transfer coefficient [m^2/s]")
+    viscosityOmega: float = Field(0.1, ge=0, description="zeta, angular viscosity (smoothing of omega) [-]")
+    inertiaInverse: float = Field(0.5, ge=0, description="1/Theta, inverse micro-inertia [-]")
+
+
+class ConfinementParams(_Block):
+    """Vorticity confinement (Fedkiw 2001 / Macklin 2013 sign by default)."""
+    vorticity: float = Field(0.01, ge=0, description="epsilon [m/s]")
+    splishsplashSign: bool = Field(False, description="use SPlisHSPlasH's minus sign (it damps vortices; for comparison)")
+
+
+class RefinementParams(_Block):
+    """Liu et al. 2021 stream-function vorticity refinement, SPlisHSPlasH names and defaults."""
+    vorticity: float = Field(1.0, ge=0, description="refinement coefficient [-]")
+    kinematicViscosity: float = Field(0.05, ge=0, description="nu [m^2/s] of eq. 2")
+
+
+# per-method blocks in a material (SPlisHSPlasH's names) and the flat keys SPlisHSPlasH files use
+VORTICITY_BLOCKS = {"micropolar": "Bender et al. 2017", "vorticity_confinement": "Vorticity confinement",
+                    "vorticity_refinement": "Liu et al. 2021", "rankine": "Wang et al. 2020"}
+
+
 class Material(_Block):
     id: str = "Fluid"
     density0: float = Field(1000.0, gt=0, description="rest density [kg/m^3]")
@@ -115,7 +151,11 @@ class Material(_Block):
     viscosityBoundary: float = Field(0.0, ge=0, description="kinematic viscosity against boundaries [m^2/s]")
     xsph: float = Field(0.0, ge=0, le=1, description="XSPH velocity smoothing coefficient [-], in addition to the viscosity method (rankine key)")
     xsphBoundary: float = Field(0.0, ge=0, le=1, description="XSPH coefficient against boundaries [-] (rankine key)")
-    vorticityMethod: str = Field("none", description="turbulence model; none implemented in this version")
+    vorticityMethod: str = Field("none", description="turbulence model: 0 'none', 1 'micropolar', 2 'vorticity_confinement', 3 'vorticity_refinement', 'rankine'")
+    micropolar: MicropolarParams = Field(default_factory=MicropolarParams, alias="Bender et al. 2017")
+    confinement: ConfinementParams = Field(default_factory=ConfinementParams, alias="Vorticity confinement")
+    refinement: RefinementParams = Field(default_factory=RefinementParams, alias="Liu et al. 2021")
+    rankine: RankineParams = Field(default_factory=RankineParams, alias="Wang et al. 2020")
 
     @field_validator("viscosityMethod", mode="before")
     @classmethod
@@ -125,7 +165,13 @@ class Material(_Block):
     @field_validator("vorticityMethod", mode="before")
     @classmethod
     def _vort(cls, v):
-        return _method_name(v, VORTICITY_METHODS, "vorticityMethod")
+        return _method_name(v, VORTICITY_METHODS, "vorticityMethod", VORTICITY_NAMES_ONLY)
+
+    def vorticity_params(self):
+        """The parameter block of the selected vorticity method (None for 'none')."""
+        attr = {"micropolar": "micropolar", "vorticity_confinement": "confinement",
+                "vorticity_refinement": "refinement", "rankine": "rankine"}.get(self.vorticityMethod)
+        return getattr(self, attr) if attr else None
 
 
 class FluidBlock(_Block):

@@ -14,7 +14,8 @@ import numpy as np
 
 from .. import backend
 from ..boundary.akinci2012 import Boundary
-from ..diagnostics.energy import energies
+from ..diagnostics.energy import angular_momentum, energies
+from ..turbulence.vorticity import enstrophy
 from ..neighbors.search import NeighborSearch
 from ..particles.container import FieldSpec, ParticleSet
 from . import pipeline
@@ -22,7 +23,8 @@ from .timestep import TimeStepper
 
 STATS_COLUMNS = ["step", "time", "dt", "n_fluid", "kinetic_energy", "potential_energy", "density_error_avg",
                  "density_error_max", "pressure_iterations", "divergence_iterations", "divergence_error",
-                 "max_speed", "step_ms"]
+                 "max_speed", "enstrophy", "angular_momentum_x", "angular_momentum_y", "angular_momentum_z",
+                 "turbulence_energy", "turbulence_ms", "step_ms"]
 
 
 class InstabilityError(RuntimeError):
@@ -86,18 +88,39 @@ class Simulation:
         ek, ep = energies(self)
         if not (math.isfinite(ek) and math.isfinite(ep)):
             raise InstabilityError(f"non-finite energy at step {self.step_count}, t = {self.t:.6g} s")
+        lx, ly, lz = angular_momentum(self)
         st = {"step": self.step_count, "time": self.t, "dt": self.dt, "n_fluid": self.fluid.n,
               "kinetic_energy": ek, "potential_energy": ep, "max_speed": self.timestep.max_speed,
               "density_error_avg": 0.0, "density_error_max": 0.0, "pressure_iterations": 0,
-              "divergence_iterations": 0, "divergence_error": 0.0, "step_ms": total}
+              "divergence_iterations": 0, "divergence_error": 0.0, "enstrophy": math.nan,
+              "angular_momentum_x": lx, "angular_momentum_y": ly, "angular_momentum_z": lz,
+              "turbulence_energy": 0.0, "turbulence_ms": 0.0, "step_ms": total}
         st.update(self.solver.stats)
+        model = self.turbulence
+        if model is not None:
+            st.update(model.stats)
+            st["turbulence_energy"] = model.energy(self.dt)
+            st["turbulence_ms"] = ms[model.name]
+        if self.vorticity_field is not None:
+            st["enstrophy"] = enstrophy(self, self.vorticity_field)
         for name, v in ms.items():
             st[f"ms_{name}"] = v
         self.last_stats = st
         return st
 
     def stats_columns(self) -> list[str]:
-        return STATS_COLUMNS + [f"ms_{s}" for s in pipeline.stage_names(self)]
+        extra = [k for k in getattr(self.turbulence, "stats", {}) if k not in STATS_COLUMNS]
+        return STATS_COLUMNS + extra + [f"ms_{s}" for s in pipeline.stage_names(self)]
+
+    @property
+    def turbulence(self):
+        """The turbulence model stage (vorticityMethod), or None."""
+        return next((s for s in self.stages if hasattr(s, "energy")), None)
+
+    @property
+    def vorticity_field(self) -> str | None:
+        """The fluid field holding this step's SPH curl (a turbulence model's, or the diagnostic's)."""
+        return next((s.vorticity_field for s in self.stages if hasattr(s, "vorticity_field")), None)
 
     def run(self, until: float | None = None, steps: int | None = None, callbacks: Iterable = ()) -> None:
         """Step until simulated time ``until`` [s] or for ``steps`` steps, calling callbacks."""

@@ -1,0 +1,10 @@
+"""Turbulence models (vorticityMethod), each a non-pressure stage of the step skeleton:
+
+  "rankine"                 Wang et al. 2020 (the paper this project implements)  rankine_wang2020.py
+  "micropolar"              Bender et al. 2017 (MPSPH)                           micropolar_bender2017.py
+  "vorticity_confinement"   Fedkiw et al. 2001 / Macklin & Mueller 2013          vorticity_confinement.py
+  "vorticity_refinement"    Liu et al. 2021 (stream function)                    vorticity_refinement_liu2021.py
+
+Each has ``name``, ``writes``, ``declare``, ``apply``, ``vorticity_field`` (the curl it exports) and
+``energy(dt)`` (the kinetic energy it added this step).
+"""

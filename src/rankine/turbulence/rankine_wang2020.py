@@ -1,0 +1,139 @@
+"""The Rankine-vortex turbulence refinement.
+
+[P] X. Wang, S. Liu, X. Ban, Y. Xu, J. Zhou, J. Kosinka, "Robust turbulence simulation for
+    particle-based fluids using the Rankine vortex model", IEEE VRW 2020, pp. 657-658.
+Every choice the 2-page paper leaves open is resolved in ../shared/ALGORITHM.md (sections 3, 6, 7, 12);
+the tags A1..A16 below refer to its table of ambiguities.
+
+Each step, as the first non-pressure stage (DFSPH: after the divergence solve; IISPH: at the start
+of the step), on the current velocities v and the length dt of the step just simulated:
+
+  R1  delta_omega_i = omega_ideal_i - curl(v)_i: the vorticity the solver lost since the last
+      refinement; omega_ideal from the vorticity equation (eq. 2) on the stored omega_prev
+      (``turbulence/vorticity.py``; ``idealModel`` "eq2", or "frozen" = omega_prev, A2).
+  R2  core radius r_c = beta sqrt(4 alpha nu dt), alpha = 1.25643 (Oseen), eqs. 4-5.
+  R3  delta_u_i = sum_j phi(r) (delta_omega_j / 2) x x_ij over fluid neighbours with 0 < r < h,
+      phi = (r_c / r)^2 outside the core (eq. 6) and 1 inside it (the solid-body branch of eq. 3,
+      ``core``; A6). The sign makes the refinement raise the vorticity along delta_omega (A1).
+      No kernel or volume weight (A8); the sum stops 1e-4 h short of h (``CUTOFF_BAND``, A5).
+  R4  v_i += delta_u_i.
+  R5  omega_prev_i = curl(v)_i of the refined velocity (A3).
+
+omega_prev starts as the curl of the initial velocity (A13), and is a persistent particle field
+(re-sorted with the particles). beta = 0 gives r_c = 0: R3 and R4 are skipped and the run is
+bit-identical to the base solver.
+
+Stability (ALGORITHM.md section 6): R puts back a fraction G <= 2.24 (r_c/d)^2 of each step's loss
+(d = 2r, the particle spacing), and G > 1 lets vorticity grow. r_c does not shrink with the particle
+size, so the paper's defaults (beta 0.6, nu 0.05 m^2/s) exceed G = 1 at fine resolution or large dt.
+By default r_c is limited to the stable d / sqrt(2.24) = 0.668 d (``limitCoreRadius``); the scene
+loader warns when that happens and by how much. ``limitCoreRadius: false`` gives the literal method.
+"""
+from __future__ import annotations
+
+import math
+
+import quadrants as qd
+
+from ..particles.container import FieldSpec
+from .vorticity import CUTOFF_BAND, add_velocity, compute_curl, dissipated_vorticity
+
+ALPHA_OSEEN = 1.25643
+GAIN_BOUND = 2.24          # largest per-step gain / (r_c/d)^2 on a lattice (Gaussian blob, sigma = 2d)
+
+
+def core_radius(beta: float, nu: float, dt: float) -> float:
+    """R2: r_c = beta sqrt(4 alpha nu dt) [m]."""
+    return beta * math.sqrt(4.0 * ALPHA_OSEEN * nu * dt)
+
+
+def stable_core_radius(spacing: float) -> float:
+    """The r_c at which the gain bound 2.24 (r_c/d)^2 reaches 1."""
+    return spacing / math.sqrt(GAIN_BOUND)
+
+
+def gain_bound(rc: float, spacing: float) -> float:
+    return GAIN_BOUND * (rc / spacing) ** 2
+
+
+@qd.kernel
+def _kernel_induced_velocity(n: qd.i32, x: qd.template(), nbr: qd.template(), cnt: qd.template(), h: qd.f32,
+                             rc: qd.f32, core: qd.i32, dw: qd.template(), du: qd.template()):
+    rc2 = rc * rc
+    cut2 = (h * (1.0 - CUTOFF_BAND)) ** 2
+    for i in range(n):
+        xi = x[i]
+        u = qd.Vector([0.0, 0.0, 0.0])
+        for k in range(cnt[i]):
+            j = nbr[i, k]
+            d = xi - x[j]
+            r2 = d.dot(d)
+            if r2 < cut2:
+                phi = rc2 / r2
+                if core and r2 <= rc2:
+                    phi = 1.0
+                u += phi * (0.5 * dw[j]).cross(d)
+        du[i] = u
+
+
+class RankineRefinement:
+    """[P] as a velocity-writing non-pressure stage. ``params``: the scene's "Wang et al. 2020" block."""
+
+    name = "rankine"
+    writes = "velocity"
+    vorticity_field = "omega_prev"
+
+    def __init__(self, params, spacing: float):
+        self.beta = float(params.beta)
+        self.nu = float(params.kinematicViscosity)
+        self.core = bool(params.core)
+        self.eq2 = params.idealModel == "eq2"
+        self.limit = bool(params.limitCoreRadius)
+        self.spacing = float(spacing)
+        self.initialised = False
+        self.stats = {"turbulence_energy": 0.0, "rankine_core_radius": 0.0}
+
+    def declare(self, fluid):
+        fluid.add_field(FieldSpec("omega_prev", dim=3, persistent=True, export="vorticity", owner="rankine",
+                                  unit="1/s", doc="curl of the refined velocity (R5), carried to the next step"))
+        fluid.add_field(FieldSpec("delta_omega", dim=3, export="delta_omega", owner="rankine", unit="1/s",
+                                  doc="dissipated vorticity omega_ideal - omega_actual (R1)"))
+        fluid.add_field(FieldSpec("delta_u", dim=3, export="delta_u", owner="rankine", unit="m/s",
+                                  doc="Rankine refinement velocity (R3)"))
+
+    def core_radius(self, dt: float) -> float:
+        rc = core_radius(self.beta, self.nu, dt)
+        return min(rc, stable_core_radius(self.spacing)) if self.limit else rc
+
+    def initialise(self, sim):
+        """omega_prev = curl of the current velocity (before the first refinement)."""
+        compute_curl(sim, "v", "omega_prev")
+        self.initialised = True
+
+    def dissipated(self, sim, dt: float):
+        """R1 into the field delta_omega."""
+        dissipated_vorticity(sim, dt, self.nu, self.eq2)
+
+    def induced_velocity(self, sim, rc: float):
+        """R3: delta_u from the field delta_omega with core radius rc."""
+        f, nb = sim.fluid, sim.neighbors
+        _kernel_induced_velocity(f.n, f["x"], nb.ff.nbr, nb.ff.cnt, sim.h, rc, int(self.core), f["delta_omega"],
+                                 f["delta_u"])
+
+    def apply(self, sim):
+        if not self.initialised:
+            self.initialise(sim)
+        dt = sim.dt                      # the step just simulated (ALGORITHM.md 4c)
+        self.dissipated(sim, dt)
+        rc = self.core_radius(dt)
+        energy = 0.0
+        if rc > 0.0:
+            self.induced_velocity(sim, rc)
+            energy = add_velocity(sim, "delta_u")
+        else:
+            sim.fluid["delta_u"].fill(0.0)
+        compute_curl(sim, "v", "omega_prev")
+        self.stats = {"turbulence_energy": energy, "rankine_core_radius": rc}
+
+    def energy(self, dt: float) -> float:
+        return self.stats["turbulence_energy"]

@@ -1,0 +1,148 @@
+"""SPH vorticity operators shared by the turbulence models (../shared/ALGORITHM.md sections 1 and 3).
+
+All sums run over fluid neighbours of the same phase with 0 < r < h (the fluid-fluid list);
+boundary particles take no part. x_ij = x_i - x_j, gradW_ij = grad_i W(x_ij), V_j = m_j / rho_j.
+
+* curl (paper eq. 1):            omega_i = sum_j V_j (v_i - v_j) x gradW_ij   (+2 Omega for v = Omega x x)
+* dissipated vorticity (R1):     delta_omega_i = omega_ideal_i - omega_act_i, with the ideal vorticity
+  from the vorticity equation (paper eq. 2, explicit Euler, Lagrangian)
+      omega_ideal_i = w_i + dt ((grad v)_i w_i + nu lap(w)_i),   w = the stored omega_prev,
+      (grad v)_i = sum_j V_j (v_j - v_i) (x) gradW_ij            (component (a, b) = d v_a / d x_b),
+      lap(w)_i   = 2 (d + 2) sum_j V_j ((w_i - w_j) . x_ij) / (r^2 + 0.01 h^2) gradW_ij   (L1 form),
+  or, for the "frozen" ablation (ALGORITHM.md A2), omega_ideal_i = w_i.
+The Rankine refinement (Wang et al. 2020) and the stream-function refinement (Liu et al. 2021) share
+R1; they differ in how delta_omega is turned back into velocity.
+"""
+from __future__ import annotations
+
+import quadrants as qd
+
+from ..kernels.cubic_spline import grad_w
+
+DIM = 3
+EPS_H2 = 0.01   # Laplacian regulariser 0.01 h^2
+# Sums without a kernel weight (the Rankine and Biot-Savart sums) stop at r < (1 - CUTOFF_BAND) h.
+# On a lattice of spacing h/2 the axis neighbours at 2 spacings sit at r = h exactly, and float32
+# rounding includes some of them and not their mirror images, leaving a spurious 2e-3 m/s for a
+# uniform delta_omega (ALGORITHM.md A5); the band makes the set symmetric. Kernel-weighted sums do
+# not care (W and gradW vanish at h).
+CUTOFF_BAND = 1.0e-4
+
+
+@qd.func
+def curl(i, x, v, m, rho, nbr, cnt, h: qd.f32):
+    xi = x[i]
+    vi = v[i]
+    w = qd.Vector([0.0, 0.0, 0.0])
+    for k in range(cnt[i]):
+        j = nbr[i, k]
+        d = xi - x[j]
+        w += (m[j] / rho[j]) * (vi - v[j]).cross(grad_w(d, d.norm(), h))
+    return w
+
+
+@qd.kernel
+def _kernel_curl(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), rho: qd.template(),
+                 nbr: qd.template(), cnt: qd.template(), h: qd.f32, out: qd.template()):
+    for i in range(n):
+        out[i] = curl(i, x, v, m, rho, nbr, cnt, h)
+
+
+def compute_curl(sim, velocity: str, out: str):
+    """out = SPH curl of the fluid field ``velocity`` (eq. 1)."""
+    f, nb = sim.fluid, sim.neighbors
+    _kernel_curl(f.n, f["x"], f[velocity], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, f[out])
+
+
+@qd.kernel
+def _kernel_dissipated(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), rho: qd.template(),
+                       nbr: qd.template(), cnt: qd.template(), h: qd.f32, dt: qd.f32, nu: qd.f32, eq2: qd.i32,
+                       w_prev: qd.template(), dw: qd.template()):
+    c = 2.0 * (DIM + 2.0)
+    eps = EPS_H2 * h * h
+    for i in range(n):
+        xi = x[i]
+        vi = v[i]
+        wi = w_prev[i]
+        act = qd.Vector([0.0, 0.0, 0.0])
+        stretch = qd.Vector([0.0, 0.0, 0.0])    # (grad v) w_i, accumulated pair by pair
+        lap = qd.Vector([0.0, 0.0, 0.0])
+        for k in range(cnt[i]):
+            j = nbr[i, k]
+            d = xi - x[j]
+            r2 = d.dot(d)
+            g = grad_w(d, qd.sqrt(r2), h)
+            vj = m[j] / rho[j]
+            act += vj * (vi - v[j]).cross(g)
+            # (v_j - v_i) (x) g applied to w_i is (v_j - v_i) (g . w_i)
+            stretch += vj * (v[j] - vi) * g.dot(wi)
+            lap += vj * (wi - w_prev[j]).dot(d) / (r2 + eps) * g
+        ideal = wi
+        if eq2:
+            ideal = wi + dt * (stretch + nu * c * lap)
+        dw[i] = ideal - act
+
+
+def dissipated_vorticity(sim, dt: float, nu: float, eq2: bool, w_prev: str = "omega_prev", out: str = "delta_omega"):
+    """R1: out = omega_ideal - curl(v) from the stored vorticity ``w_prev``."""
+    f, nb = sim.fluid, sim.neighbors
+    _kernel_dissipated(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, dt, nu, int(eq2),
+                       f[w_prev], f[out])
+
+
+@qd.kernel
+def _kernel_add_velocity(n: qd.i32, v: qd.template(), m: qd.template(), du: qd.template(), scale: qd.f32) -> qd.f64:
+    # v += scale du; returns the kinetic energy added, sum m (v . du' + |du'|^2 / 2) with du' = scale du
+    e = qd.f64(0.0)
+    for i in range(n):
+        d = scale * du[i]
+        e += qd.f64(m[i] * (v[i].dot(d) + 0.5 * d.dot(d)))
+        v[i] += d
+    return e
+
+
+def add_velocity(sim, du: str, scale: float = 1.0) -> float:
+    """v += scale * du for every (active) fluid particle; returns the kinetic energy this added [J]."""
+    f = sim.fluid
+    return float(_kernel_add_velocity(f.n, f["v"], f["m"], f[du], scale))
+
+
+@qd.kernel
+def _kernel_power(n: qd.i32, v: qd.template(), m: qd.template(), a: qd.template()) -> qd.types.vector(2, qd.f64):
+    p = qd.f64(0.0)
+    q = qd.f64(0.0)
+    for i in range(n):
+        p += qd.f64(m[i] * v[i].dot(a[i]))
+        q += qd.f64(0.5 * m[i] * a[i].dot(a[i]))
+    return qd.Vector([p, q])
+
+
+class AccelerationWork:
+    """The energy an acceleration field a_t adds when v* = v + dt a is formed: sum m (v . a dt +
+    |a dt|^2 / 2). The step size is chosen after the non-pressure stages, so the model records the two
+    sums at its stage and the energy is evaluated once dt is known."""
+
+    def __init__(self):
+        self.p = self.q = 0.0
+
+    def record(self, sim, a: str):
+        f = sim.fluid
+        s = _kernel_power(f.n, f["v"], f["m"], f[a])
+        self.p, self.q = float(s[0]), float(s[1])
+
+    def energy(self, dt: float) -> float:
+        return self.p * dt + self.q * dt * dt
+
+
+@qd.kernel
+def _kernel_enstrophy(n: qd.i32, m: qd.template(), w: qd.template()) -> qd.f64:
+    e = qd.f64(0.0)
+    for i in range(n):
+        e += qd.f64(m[i] * w[i].dot(w[i]))
+    return e
+
+
+def enstrophy(sim, w: str) -> float:
+    """sum_i m_i |omega_i|^2 [kg/s^2] of the fluid field ``w``."""
+    f = sim.fluid
+    return float(_kernel_enstrophy(f.n, f["m"], f[w])) if f.n else 0.0

@@ -1,0 +1,87 @@
+"""Vorticity confinement for SPH.
+
+[FSJ01] R. Fedkiw, J. Stam, H. W. Jensen, "Visual simulation of smoke", SIGGRAPH 2001.
+[MM13]  M. Macklin, M. Mueller, "Position based fluids", SIGGRAPH 2013 (the particle form).
+Restated from ../shared/ALGORITHM.md section 9.2. Parameter ``vorticity`` = epsilon [m/s]
+(SPlisHSPlasH's name and default 0.01). Two neighbour passes over fluid neighbours:
+
+  omega_i = s sum_j (m_j/rho_i) (v_i - v_j) x gradW_ij       (s = +1: the curl, [FSJ01]/[MM13])
+  eta_i   = sum_j (m_j/rho_i) |omega_j| gradW_ij,  N_i = eta_i / |eta_i|
+  a_i    += epsilon N_i x omega_i
+
+SPlisHSPlasH's VorticityConfinement uses s = -1 (minus the curl), which makes the force point
+against the rotation, so it damps vortices (ALGORITHM.md 9.2, measured on a Lamb-Oseen tube).
+rankine uses s = +1; ``splishsplashSign: true`` gives SPlisHSPlasH's behaviour for comparison.
+The exported ``vorticity`` is the curl (s = +1) in the m_j/rho_i form used here.
+"""
+from __future__ import annotations
+
+import quadrants as qd
+
+from ..kernels.cubic_spline import grad_w
+from ..particles.container import FieldSpec
+from .vorticity import AccelerationWork
+
+
+@qd.kernel
+def _kernel_vorticity(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), rho: qd.template(),
+                      nbr: qd.template(), cnt: qd.template(), h: qd.f32, out: qd.template()):
+    for i in range(n):
+        xi = x[i]
+        vi = v[i]
+        s = qd.Vector([0.0, 0.0, 0.0])
+        for k in range(cnt[i]):
+            j = nbr[i, k]
+            d = xi - x[j]
+            s += m[j] * (vi - v[j]).cross(grad_w(d, d.norm(), h))
+        out[i] = s / rho[i]
+
+
+@qd.kernel
+def _kernel_confinement(n: qd.i32, x: qd.template(), m: qd.template(), rho: qd.template(), nbr: qd.template(),
+                        cnt: qd.template(), h: qd.f32, eps: qd.f32, sign: qd.f32, omega: qd.template(),
+                        a: qd.template(), a_t: qd.template()):
+    for i in range(n):
+        xi = x[i]
+        eta = qd.Vector([0.0, 0.0, 0.0])
+        for k in range(cnt[i]):
+            j = nbr[i, k]
+            d = xi - x[j]
+            eta += m[j] * omega[j].norm() * grad_w(d, d.norm(), h)
+        eta = eta / rho[i]
+        at = qd.Vector([0.0, 0.0, 0.0])
+        en = eta.norm()
+        if en > 1.0e-12:
+            at = eps * (eta / en).cross(sign * omega[i])
+        a_t[i] = at
+        a[i] += at
+
+
+class VorticityConfinement:
+    """[FSJ01]/[MM13] as an acceleration-writing stage. ``params``: the "Vorticity confinement" block."""
+
+    name = "vorticity_confinement"
+    writes = "acceleration"
+    vorticity_field = "vorticity"
+
+    def __init__(self, params):
+        self.eps = float(params.vorticity)
+        self.sign = -1.0 if params.splishsplashSign else 1.0
+        self.work = AccelerationWork()
+        self.stats = {}
+
+    def declare(self, fluid):
+        fluid.add_field(FieldSpec("vorticity", dim=3, export="vorticity", owner="vorticity_confinement", unit="1/s",
+                                  doc="SPH curl of v"))
+        fluid.add_field(FieldSpec("a_turbulence", dim=3, owner="vorticity_confinement", unit="m/s^2",
+                                  doc="confinement acceleration"))
+
+    def apply(self, sim):
+        f, nb = sim.fluid, sim.neighbors
+        _kernel_vorticity(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, f["vorticity"])
+        _kernel_confinement(f.n, f["x"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, self.eps, self.sign,
+                            f["vorticity"], f["a"], f["a_turbulence"])
+        self.work.record(sim, "a_turbulence")
+
+    def energy(self, dt: float) -> float:
+        return self.work.energy(dt)

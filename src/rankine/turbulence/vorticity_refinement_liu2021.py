@@ -1,0 +1,97 @@
+"""Vorticity refinement with a stream function: the sister method of the Rankine paper.
+
+[LWB+21] S. Liu, X. Wang, X. Ban, Y. Xu, J. Zhou, J. Kosinka, A. Telea, "Turbulent details simulation
+         for SPH fluids via vorticity refinement", CGF 40(1), 2021 (SPlisHSPlasH ships it as
+         VorticityRefinement_Liu2021).
+Restated from ../shared/ALGORITHM.md section 9.3. The same R1 as the Rankine refinement
+(``turbulence/vorticity.py``), then, over fluid neighbours (0 < r < h):
+
+  psi_i   = (1 / 4 pi) sum_j V_j delta_omega_j / (r + 0.1 h)   (Biot-Savart, truncated)
+  dv_i    = sum_j V_j (psi_i - psi_j) x gradW_ij               (curl psi)
+  v_i    += coefficient dv_i
+  omega_prev_i = curl(v)_i of the refined velocity
+
+Parameters (the "Liu et al. 2021" block): ``vorticity`` = the coefficient [-] (1.0),
+``kinematicViscosity`` = nu [m^2/s] of eq. 2 (0.05; SPlisHSPlasH's spelling ``kinetmaticViscosity``
+is accepted). omega_prev starts as the curl of the initial velocity, like the Rankine refinement
+(SPlisHSPlasH starts it at 0).
+"""
+from __future__ import annotations
+
+import math
+
+import quadrants as qd
+
+from ..kernels.cubic_spline import grad_w
+from ..particles.container import FieldSpec
+from .vorticity import CUTOFF_BAND, add_velocity, compute_curl, dissipated_vorticity
+
+EPS_R = 0.1   # regulariser 0.1 h in the Biot-Savart denominator
+
+
+@qd.kernel
+def _kernel_stream(n: qd.i32, x: qd.template(), m: qd.template(), rho: qd.template(), nbr: qd.template(),
+                   cnt: qd.template(), h: qd.f32, dw: qd.template(), psi: qd.template()):
+    c = 1.0 / (4.0 * math.pi)
+    cut = h * (1.0 - CUTOFF_BAND)
+    for i in range(n):
+        xi = x[i]
+        s = qd.Vector([0.0, 0.0, 0.0])
+        for k in range(cnt[i]):
+            j = nbr[i, k]
+            r = (xi - x[j]).norm()
+            if r < cut:
+                s += (m[j] / rho[j]) * dw[j] / (r + EPS_R * h)
+        psi[i] = c * s
+
+
+@qd.kernel
+def _kernel_curl_psi(n: qd.i32, x: qd.template(), m: qd.template(), rho: qd.template(), nbr: qd.template(),
+                     cnt: qd.template(), h: qd.f32, psi: qd.template(), du: qd.template()):
+    for i in range(n):
+        xi = x[i]
+        pi = psi[i]
+        s = qd.Vector([0.0, 0.0, 0.0])
+        for k in range(cnt[i]):
+            j = nbr[i, k]
+            d = xi - x[j]
+            s += (m[j] / rho[j]) * (pi - psi[j]).cross(grad_w(d, d.norm(), h))
+        du[i] = s
+
+
+class VorticityRefinement:
+    """[LWB+21] as a velocity-writing stage. ``params``: the "Liu et al. 2021" block."""
+
+    name = "vorticity_refinement"
+    writes = "velocity"
+    vorticity_field = "omega_prev"
+
+    def __init__(self, params):
+        self.coefficient = float(params.vorticity)
+        self.nu = float(params.kinematicViscosity)
+        self.initialised = False
+        self.stats = {"turbulence_energy": 0.0}
+
+    def declare(self, fluid):
+        fluid.add_field(FieldSpec("omega_prev", dim=3, persistent=True, export="vorticity",
+                                  owner="vorticity_refinement", unit="1/s", doc="curl of the refined velocity"))
+        fluid.add_field(FieldSpec("delta_omega", dim=3, export="delta_omega", owner="vorticity_refinement",
+                                  unit="1/s", doc="dissipated vorticity"))
+        fluid.add_field(FieldSpec("psi", dim=3, owner="vorticity_refinement", unit="m^2/s", doc="stream function"))
+        fluid.add_field(FieldSpec("delta_u", dim=3, export="delta_u", owner="vorticity_refinement", unit="m/s",
+                                  doc="refinement velocity before the coefficient"))
+
+    def apply(self, sim):
+        f, nb = sim.fluid, sim.neighbors
+        if not self.initialised:
+            compute_curl(sim, "v", "omega_prev")
+            self.initialised = True
+        dissipated_vorticity(sim, sim.dt, self.nu, True)
+        _kernel_stream(f.n, f["x"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, f["delta_omega"], f["psi"])
+        _kernel_curl_psi(f.n, f["x"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, f["psi"], f["delta_u"])
+        energy = add_velocity(sim, "delta_u", self.coefficient)
+        compute_curl(sim, "v", "omega_prev")
+        self.stats = {"turbulence_energy": energy}
+
+    def energy(self, dt: float) -> float:
+        return self.stats["turbulence_energy"]

@@ -1,0 +1,188 @@
+"""Properties P1-P10 of ../shared/ALGORITHM.md section 8 on a 16^3 lattice (r = 0.025 m), against the
+expected values written there (measured there on a 24^3 lattice in float64; ours runs the float32
+kernels of the simulator).
+
+One reference is corrected, and why: ALGORITHM.md's gains (P2's +0.41, section 6's 2.24 bound) were
+measured with scipy's query_pairs(h), which keeps pairs at r = h exactly, i.e. the 6 lattice
+neighbours at 2d along the axes (31.0 neighbours on average instead of 26). ALGORITHM.md A5 itself
+prescribes the strict 0 < r < h, which the simulator uses. The shared check_rankine.py restricted to
+r < h gives +0.352 for P2 (and a largest gain of 2.07 (r_c/d)^2 at sigma = 1.6 d instead of 2.24),
+so P2 asserts 0.352; P5's surface value 1.73e-2 is the same either way. Likewise P7: the divergence
+of delta_u is 0.35 % of |delta_u|/d with the r = h shell and 2.36 % without it (the same check,
+strict), still far below |delta_u|/d; P7 asserts < 3 %."""
+import numpy as np
+import pytest
+
+from rankine.turbulence.rankine_wang2020 import core_radius
+from rankine.turbulence.vorticity import compute_curl
+
+from .lattice import D, Pairs, centre_index, interior, lattice_sim
+
+NU, DT, BETA = 0.05, 0.005, 0.6
+
+
+@pytest.fixture(scope="module")
+def lat():
+    sim = lattice_sim("rankine", beta=BETA, kinematicViscosity=NU)
+    return sim, sim.turbulence, Pairs(sim)
+
+
+def _set(sim, name, arr):
+    sim.fluid.set_numpy(name, np.asarray(arr, np.float32))
+
+
+def _blob(x, sigma=2 * D):
+    c = x[centre_index(x)]
+    dw = np.zeros_like(x)
+    dw[:, 2] = np.exp(-np.sum((x - c) ** 2, 1) / sigma ** 2)
+    return dw
+
+
+def _induced(sim, model, dw, rc):
+    _set(sim, "delta_omega", dw)
+    model.induced_velocity(sim, rc)
+    return sim.fluid.numpy("delta_u").astype(np.float64)
+
+
+def test_p1_curl_of_solid_rotation_is_twice_omega(lat):
+    sim, _, pr = lat
+    v = np.cross([0.0, 0.0, 1.0], pr.x)
+    _set(sim, "v", v)
+    compute_curl(sim, "v", "omega_prev")
+    w = sim.fluid.numpy("omega_prev")[interior(pr.x)]
+    assert w[:, 2].mean() == pytest.approx(2.04, abs=0.02)          # ALGORITHM.md: 2.04 Omega_z (2 %)
+    assert np.abs(w[:, :2]).max() < 1e-4
+
+
+def test_p2_refinement_raises_vorticity_along_delta_omega(lat):
+    sim, model, pr = lat
+    rc = core_radius(BETA, NU, DT)
+    du = _induced(sim, model, _blob(pr.x), rc)
+    gain = pr.curl(du)[centre_index(pr.x), 2]
+    assert gain == pytest.approx(0.352, abs=0.01)       # strict r < h (see the module docstring)
+    du_flipped = _induced(sim, model, -_blob(pr.x), rc)              # the literal minus sign of eq. 6
+    assert pr.curl(du_flipped)[centre_index(pr.x), 2] == pytest.approx(-0.352, abs=0.01)
+
+
+def test_p3_linear_in_delta_omega_and_quadratic_in_core_radius(lat):
+    sim, model, pr = lat
+    dw = _blob(pr.x)
+    du1 = _induced(sim, model, dw, 1e-3)
+    du2 = _induced(sim, model, dw, 2e-3)
+    assert np.linalg.norm(du2) / np.linalg.norm(du1) == pytest.approx(4.0, rel=1e-4)
+    du_double = _induced(sim, model, 2 * dw, 1e-3)
+    assert np.abs(du_double - 2 * du1).max() <= 1e-6 * np.abs(du1).max()
+    # beta = 0: r_c = 0, nothing is induced
+    assert core_radius(0.0, NU, DT) == 0.0
+    assert np.abs(_induced(sim, model, dw, 0.0)).max() == 0.0
+
+
+def test_p4_one_vortex_conserves_momentum_inside_not_at_the_surface(lat):
+    sim, model, pr = lat
+    m = sim.fluid.numpy("m").astype(np.float64)
+    rc = 0.02
+    k_in = centre_index(pr.x)
+    k_out = int(np.argmax(pr.x[:, 2] + 1e-6 * pr.x[:, 0] + 1e-7 * pr.x[:, 1]))
+    results = {}
+    for label, k in (("interior", k_in), ("surface", k_out)):
+        dw = np.zeros_like(pr.x)
+        dw[k] = [0.3, -0.2, 1.0]
+        du = _induced(sim, model, dw, rc)
+        P = (m[:, None] * du).sum(0)
+        L = (m[:, None] * np.cross(pr.x - pr.x[k], du)).sum(0)
+        results[label] = (P, L, dw[k])
+    P, L, w = results["interior"]
+    assert np.abs(P).max() < 1e-8                                    # exactly 0 (float32 round-off)
+    assert np.linalg.norm(np.cross(L, w)) < 1e-3 * np.linalg.norm(L) * np.linalg.norm(w)   # L parallel to dw
+    assert L.dot(w) > 0
+    P, _, _ = results["surface"]
+    # ALGORITHM.md: about 1e-3 kg m/s with m = 0.1 kg; ours m = 0.125 kg
+    assert 5e-4 < np.linalg.norm(P) < 5e-3
+
+
+def test_p5_uniform_delta_omega_moves_only_the_surface(lat):
+    sim, model, pr = lat
+    m = sim.fluid.numpy("m").astype(np.float64)
+    du = _induced(sim, model, np.tile([0.0, 0.0, 1.0], (pr.n, 1)), 0.02)
+    inner = interior(pr.x)
+    assert np.abs(du[inner]).max() < 1e-6                             # 1e-17 in float64 with a strict r < h
+    assert np.abs(du[~inner]).max() == pytest.approx(1.7e-2, rel=0.1)
+    assert np.abs((m[:, None] * du).sum(0)).max() < 1e-6
+
+
+def test_p6_rest_and_rigid_motion_give_no_refinement(lat):
+    sim, model, pr = lat
+    _set(sim, "v", np.zeros_like(pr.x))
+    model.initialise(sim)
+    model.apply(sim)
+    assert np.abs(sim.fluid.numpy("delta_u")).max() == 0.0 and np.abs(sim.velocities()).max() == 0.0
+    _set(sim, "v", np.tile([0.3, -0.1, 0.2], (pr.n, 1)))             # translation: curl 0
+    compute_curl(sim, "v", "omega_prev")
+    assert np.abs(sim.fluid.numpy("omega_prev")).max() < 1e-4
+    _set(sim, "v", np.cross([0.0, 0.0, 1.0], pr.x))                  # rigid rotation, omega_prev = curl v
+    model.initialise(sim)
+    model.dissipated(sim, DT)
+    dw = sim.fluid.numpy("delta_omega")[interior(pr.x)]
+    assert np.abs(dw).max() < 1e-4 * 2.0
+
+
+def test_p7_induced_velocity_is_nearly_divergence_free(lat):
+    sim, model, pr = lat
+    du = _induced(sim, model, _blob(pr.x), core_radius(BETA, NU, DT))
+    inner = interior(pr.x)
+    ratio = np.abs(pr.div(du)[inner]).max() / (np.abs(du).max() / D)
+    assert ratio < 0.03                         # 2.36 % with the strict r < h (module docstring)
+
+
+def _lamb_oseen(x, gamma=1.0, sigma=0.15):
+    rr = np.sqrt(x[:, 0] ** 2 + x[:, 1] ** 2) + 1e-12
+    vt = gamma / (2 * np.pi * rr) * (1 - np.exp(-rr ** 2 / sigma ** 2))
+    v = np.stack([-vt * x[:, 1] / rr, vt * x[:, 0] / rr, np.zeros_like(rr)], 1)
+    wz = gamma / (np.pi * sigma ** 2) * np.exp(-rr ** 2 / sigma ** 2)
+    return v, wz
+
+
+def test_p8_p9_planar_tube_no_stretching_and_laplacian_matches(lat):
+    """On a z-invariant Lamb-Oseen tube the stretching term vanishes (P8) and the L1 Laplacian matches
+    the analytic one within about 35 % (P9). R1 with omega_prev = the analytic vorticity and v = the
+    analytic velocity gives delta_omega = w + dt (G w + nu lap w) - curl v; two runs (nu = 0 and
+    nu > 0) separate the terms."""
+    sim, model, pr = lat
+    sigma = 0.15
+    v, wz = _lamb_oseen(pr.x, sigma=sigma)
+    w = np.zeros_like(pr.x)
+    w[:, 2] = wz
+    _set(sim, "v", v)
+    _set(sim, "omega_prev", w)
+    inner = interior(pr.x)
+    curl = pr.curl(v)
+    dt = 0.01
+    model.nu = 0.0
+    model.dissipated(sim, dt)
+    stretch = (sim.fluid.numpy("delta_omega") - w + curl) / dt
+    assert np.abs(stretch[inner]).max() < 1e-3 * (wz ** 2).max()        # 4.6e-17 of |w|^2 in float64
+    model.nu = 1.0
+    model.dissipated(sim, dt)
+    lap = (sim.fluid.numpy("delta_omega") - w + curl) / dt - stretch
+    model.nu = NU
+    rr2 = pr.x[:, 0] ** 2 + pr.x[:, 1] ** 2
+    lap_an = wz * (4 / sigma ** 2) * (rr2 / sigma ** 2 - 1)
+    err = np.abs(lap[inner, 2] - lap_an[inner]).max() / np.abs(lap_an).max()
+    assert err < 0.40                                                   # 0.343 in ALGORITHM.md (24^3)
+
+
+def test_p10_stored_vorticity_is_curl_of_refined_velocity(lat):
+    sim, model, pr = lat
+    v, _ = _lamb_oseen(pr.x)
+    _set(sim, "v", v)
+    model.initialise(sim)
+    _set(sim, "v", 0.9 * v)                                            # some vorticity "lost"
+    sim.dt = DT
+    model.apply(sim)
+    after = sim.velocities().astype(np.float64)
+    assert np.abs(sim.fluid.numpy("delta_u")).max() > 0
+    np.testing.assert_allclose(sim.fluid.numpy("omega_prev"), pr.curl(after), atol=2e-4)
+    for dt in (1e-3, 1e-6):                                            # R again on the unchanged v, dt -> 0
+        model.dissipated(sim, dt)
+        scale = np.abs(sim.fluid.numpy("omega_prev")).max()
+        assert np.abs(sim.fluid.numpy("delta_omega")).max() < 2e-2 * scale * dt / 1e-3 + 1e-5 * scale

@@ -1,0 +1,114 @@
+"""Scene keys of the turbulence models: SPlisHSPlasH's flat keys and ids, per-method blocks, our
+"Wang et al. 2020" block, overrides of dotted block names, errors, outputs and stats columns."""
+import csv
+import json
+
+import numpy as np
+import pytest
+
+import rankine
+from rankine.cli import main
+from rankine.scene.load import SceneError, load_scene
+
+BASE = {"Configuration": {"particleRadius": 0.05, "boundaryHandlingMethod": 0},
+        "RigidBodies": [{"shape": "box", "translation": [0.5, 0.5, 0.5], "isWall": True}],
+        "FluidBlocks": [{"start": [0, 0, 0], "end": [0.4, 0.4, 0.4]}]}
+
+
+def _scene(material):
+    s = json.loads(json.dumps(BASE))
+    s["Materials"] = [dict({"id": "Fluid"}, **material)]
+    return s
+
+
+def test_splishsplash_flat_micropolar_keys_run_unchanged():
+    # the "Fluid" block of SPlisHSPlasH's file format documentation, in a Materials entry
+    ld = load_scene(_scene({"viscosity": 0.01, "viscosityMethod": 1, "vorticityMethod": 1, "vorticity": 0.15,
+                            "viscosityOmega": 0.05, "inertiaInverse": 0.5}))
+    assert not any("unknown key" in w for w in ld.warnings), ld.warnings
+    m = ld.scene.Materials[0]
+    assert m.vorticityMethod == "micropolar"
+    assert (m.micropolar.vorticity, m.micropolar.viscosityOmega, m.micropolar.inertiaInverse) == (0.15, 0.05, 0.5)
+    sim = rankine.build(ld)
+    assert sim.turbulence.name == "micropolar" and sim.turbulence.nu_t == 0.15
+    st = sim.step()
+    assert np.isfinite(st["enstrophy"]) and "angular_velocity" in rankine.io.output.frame_arrays(sim)
+
+
+@pytest.mark.parametrize("method, name, stage, block, params, attr, value", [
+    (1, "micropolar", "micropolar", "Bender et al. 2017", {"vorticity": 0.2}, "nu_t", 0.2),
+    (2, "vorticity_confinement", "vorticity_confinement", "Vorticity confinement",
+     {"vorticity": 0.3, "splishsplashSign": True}, "sign", -1.0),
+    (3, "vorticity_refinement", "vorticity_refinement", "Liu et al. 2021", {"kinetmaticViscosity": 0.02}, "nu", 0.02),
+    ("rankine", "rankine", "rankine", "Wang et al. 2020", {"beta": 0.4, "kinematicViscosity": 0.03}, "beta", 0.4),
+])
+def test_methods_by_id_or_name_with_their_blocks(method, name, stage, block, params, attr, value):
+    for sel in (method, name):
+        ld = load_scene(_scene({"vorticityMethod": sel, block: params}))
+        assert ld.scene.Materials[0].vorticityMethod == name
+        assert not any("unknown key" in w for w in ld.warnings), ld.warnings
+    sim = rankine.build(ld)
+    assert sim.turbulence.name == stage and getattr(sim.turbulence, attr) == value
+    assert f"ms_{stage}" in sim.stats_columns()
+
+
+def test_block_entry_wins_over_flat_key_and_defaults_are_the_papers():
+    ld = load_scene(_scene({"vorticityMethod": "rankine", "beta": 0.2, "Wang et al. 2020": {"beta": 0.3}}))
+    p = ld.scene.Materials[0].rankine
+    assert p.beta == 0.3
+    d = load_scene(_scene({"vorticityMethod": "rankine"})).scene.Materials[0].rankine
+    assert (d.beta, d.kinematicViscosity, d.core, d.idealModel, d.limitCoreRadius) == (0.6, 0.05, True, "eq2", True)
+
+
+def test_dotted_block_names_can_be_overridden():
+    ld = load_scene(_scene({"vorticityMethod": "rankine"}), ["Materials.0.Wang et al. 2020.beta=0.25",
+                                                             "Materials.0.Wang et al. 2020.core=false"])
+    p = ld.scene.Materials[0].rankine
+    assert (p.beta, p.core) == (0.25, False)
+
+
+@pytest.mark.parametrize("material, expected", [
+    ({"vorticityMethod": 7}, "unknown vorticityMethod 7"),
+    ({"vorticityMethod": "rankine", "Wang et al. 2020": {"beta": 1.5}}, "Wang et al. 2020.beta"),
+    ({"vorticityMethod": "rankine", "Wang et al. 2020": {"idealModel": "eq3"}}, "Wang et al. 2020.idealModel"),
+    ({"vorticityMethod": 1, "Bender et al. 2017": {"inertiaInverse": -1}}, "Bender et al. 2017.inertiaInverse"),
+])
+def test_bad_turbulence_keys_name_the_place(material, expected):
+    with pytest.raises(SceneError) as e:
+        load_scene(_scene(material))
+    assert expected in str(e.value) and "Materials.0" in str(e.value)
+
+
+def test_fine_resolution_defaults_are_limited_with_a_warning():
+    s = _scene({"vorticityMethod": "rankine"})
+    s["Configuration"].update(particleRadius=0.01, cflMaxTimeStepSize=0.005)    # ALGORITHM.md: bound ~2.5
+    ld = load_scene(s)
+    w = [x for x in ld.warnings if "Wang et al. 2020" in x]
+    assert len(w) == 1 and "limited to the stable" in w[0]
+    sim = rankine.build(ld)
+    assert sim.turbulence.core_radius(0.005) == pytest.approx(0.02 / np.sqrt(2.24), rel=1e-6)
+    s["Configuration"]["particleRadius"] = 0.025                                  # bound 0.36 at d = 0.05
+    assert not any("Wang et al. 2020" in x for x in load_scene(s).warnings)
+
+
+def test_cli_run_writes_vorticity_frames_and_turbulence_stats(tmp_path):
+    out = tmp_path / "run"
+    rc = main(["run", "dam_break", "-o", str(out), "--steps", "6", "--quiet", "--no-preview",
+               "--set", "Configuration.particleRadius=0.04", "--set", "Materials.0.vorticityMethod=\"rankine\"",
+               "--set", "Configuration.dataExportFPS=1000"])
+    assert rc == 0
+    import meshio
+    frames = sorted((out / "frames").glob("*.vtu"))
+    assert len(frames) >= 2
+    pd = meshio.read(frames[-1]).point_data
+    for name in ("vorticity", "delta_omega", "delta_u"):
+        assert name in pd and pd[name].shape[1] == 3
+    assert np.abs(pd["delta_u"]).max() > 0
+    with open(out / "stats.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    for col in ("enstrophy", "angular_momentum_x", "angular_momentum_y", "angular_momentum_z",
+                "turbulence_energy", "turbulence_ms", "rankine_core_radius", "ms_rankine"):
+        assert col in rows[-1], col
+    assert float(rows[-1]["enstrophy"]) > 0 and float(rows[-1]["turbulence_ms"]) > 0
+    resolved = json.loads((out / "scene.json").read_text())
+    assert resolved["Materials"][0]["Wang et al. 2020"]["beta"] == 0.6

@@ -1,0 +1,157 @@
+"""Scene-level checks S1-S3 of ../shared/ALGORITHM.md section 8 for the Rankine refinement and the
+three comparison models, and what they show about the paper's claims.
+
+Measured on this machine (the numbers the assertions are built around, so a change shows):
+* S1, settled tank (r = 0.02 m, 1,200 particles, 1.5 s): mean kinetic energy over the last 0.5 s,
+  relative to no model: DFSPH rankine 0.53, micropolar 1.07, confinement 0.80, refinement 0.73;
+  IISPH 0.33, 0.97, 1.07, 0.44. No model adds energy to a fluid at rest beyond the solver's noise.
+* S2, a Lamb-Oseen vortex tube (Gamma 0.5 m^2/s, sigma 0.12 m) in a closed 0.8 m box without
+  gravity or viscosity, 0.6 s at dt 5 ms: kinetic energy 19.8 J ->
+  16.5 (no model), 11.0 (beta 0.2), 6.6 (0.4), 4.7 (0.6); enstrophy 2000 -> 4260, 2270, 870, 550.
+  **The paper's expectation that energy and enstrophy decay more slowly as beta grows is refuted
+  here: they decay faster, monotonically in beta.** Why: R drives the SPH curl towards the eq. 2
+  "ideal" vorticity in both directions. Without a viscosity model SPH's particle noise raises the
+  curl (the enstrophy doubles with no model), R counts that as excess (delta_omega < 0) and removes
+  it, and with the default nu = 0.05 m^2/s the ideal itself diffuses strongly (Re ~ 2 here). With
+  the vorticity artificially lost (v scaled by 0.9) R does put energy back (test_p10 and the unit
+  test below). Kinetic energy never rises in a step at beta 0.6 (without a model it rises by up to
+  0.1 J from the pressure solve; at beta 0.2 by 0.05 J).
+* S3, dam break (r = 0.025 m, 1 s, about 510 steps): Rankine's added energy exceeded the rest of the
+  step's dissipation in 1 step (by 0.07 J, a step in which the solver itself added energy; the
+  largest per-step dissipation is 2.1 J) and removed 38 J in total; micropolar: 1 step, 0.09 J;
+  vorticity confinement: 2 steps, up to 0.82 J, +0.7 J in total; vorticity refinement (Liu 2021):
+  5 steps, up to 0.95 J.
+"""
+import functools
+
+import numpy as np
+import pytest
+
+import rankine
+from rankine.diagnostics.energy import energies
+
+MODELS = ["rankine", "micropolar", "vorticity_confinement", "vorticity_refinement"]
+
+
+@functools.cache
+def _tank_tail_energy(solver: str, model: str) -> float:
+    sim = rankine.build("hydrostatic_tank", {"Configuration.particleRadius": 0.02, "Configuration.simulationMethod": solver,
+                                             "Configuration.maxError": 0.05, "Materials.0.vorticityMethod": model})
+    eks = []
+    while sim.t < 1.5:
+        st = sim.step()
+        if sim.t > 1.0:
+            eks.append(st["kinetic_energy"])
+    return float(np.mean(eks))
+
+
+@pytest.mark.parametrize("solver", ["dfsph", "iisph"])
+@pytest.mark.parametrize("model", MODELS)
+def test_s1_models_add_no_energy_to_a_settled_tank(solver, model):
+    base = _tank_tail_energy(solver, "none")
+    ratio = _tank_tail_energy(solver, model) / base
+    assert ratio < 1.25, f"{model} with {solver}: settled kinetic energy {ratio:.2f}x the base solver's"
+
+
+def _vortex_box(beta=0.0, model="rankine", params=None, T=0.6, nu=0.05):
+    L = 0.8
+    block = params if params is not None else {"beta": beta, "kinematicViscosity": nu}
+    scene = {"Configuration": {"particleRadius": 0.025, "gravitation": [0, 0, 0], "cflMethod": 0, "timeStepSize": 0.005,
+                               "boundaryHandlingMethod": 0, "maxError": 0.05, "computeVorticity": True},
+             "Materials": [{"id": "Fluid", "viscosityMethod": 0, "vorticityMethod": model, "Wang et al. 2020": block}],
+             "RigidBodies": [{"shape": "box", "translation": [L / 2] * 3, "scale": [L] * 3, "isWall": True}],
+             "FluidBlocks": [{"start": [0, 0, 0], "end": [L] * 3}]}
+    loaded = rankine.load_scene(scene)
+    sim = rankine.build(loaded)
+    sim.refresh_density()
+    x = sim.positions() - L / 2
+    rr = np.hypot(x[:, 0], x[:, 1]) + 1e-12
+    vt = 0.5 / (2 * np.pi * rr) * (1 - np.exp(-rr ** 2 / 0.12 ** 2))
+    sim.fluid.set_numpy("v", np.stack([-vt * x[:, 1] / rr, vt * x[:, 0] / rr, 0 * rr], 1).astype(np.float32))
+    ek, en = [], []
+    while sim.t < T - 1e-9:
+        st = sim.step()
+        ek.append(st["kinetic_energy"])
+        en.append(st["enstrophy"])
+        if not np.isfinite(st["kinetic_energy"]) or st["kinetic_energy"] > 1e3:
+            break
+    return np.array(ek), np.array(en), loaded.warnings
+
+
+@functools.cache
+def _vortex(beta):
+    return _vortex_box(beta)
+
+
+def test_s2_decaying_vortex_energy_is_ordered_in_beta_and_never_rises_at_default():
+    ek = {b: _vortex(b)[0] for b in (0.0, 0.2, 0.4, 0.6)}
+    en = {b: _vortex(b)[1] for b in (0.0, 0.2, 0.4, 0.6)}
+    assert np.diff(ek[0.6]).max() <= 0.0, "kinetic energy rose in a step at beta 0.6"
+    # beta is a monotone control. Measured direction: more beta, faster decay (see module docstring)
+    finals = [ek[b][-1] for b in (0.0, 0.2, 0.4, 0.6)]
+    assert all(a > b for a, b in zip(finals, finals[1:])), finals
+    ens = [en[b][-1] for b in (0.0, 0.2, 0.4, 0.6)]
+    assert all(a > b for a, b in zip(ens, ens[1:])), ens
+    assert finals[-1] < 0.5 * finals[0]
+
+
+def test_s2_unsafe_setting_is_warned_and_limited_by_default():
+    unsafe = {"beta": 1.0, "kinematicViscosity": 0.1}                 # gain bound 2.24 (r_c/d)^2 = 2.25
+    ek_lim, _, warn_lim = _vortex_box(params=unsafe, T=0.3)
+    assert any("limited to the stable" in w and "2.25x" in w for w in warn_lim), warn_lim
+    assert np.isfinite(ek_lim).all() and ek_lim.max() <= ek_lim[0] * 1.01
+    ek_lit, _, warn_lit = _vortex_box(params=dict(unsafe, limitCoreRadius=False), T=0.3)
+    assert any("limitCoreRadius is false" in w for w in warn_lit), warn_lit
+    assert ek_lit.max() > 10 * ek_lit[0], "the literal unsafe setting should blow up (vorticity grows)"
+
+
+def test_s2_lost_vorticity_is_put_back():
+    """The intended use: vorticity removed from a vortex (v scaled by 0.9 after the refinement stored
+    its curl) is partly restored, and R adds kinetic energy."""
+    from .lattice import lattice_sim
+
+    sim = lattice_sim("rankine")
+    x = sim.positions()
+    rr = np.hypot(x[:, 0], x[:, 1]) + 1e-12
+    vt = 1.0 / (2 * np.pi * rr) * (1 - np.exp(-rr ** 2 / 0.15 ** 2))
+    v = np.stack([-vt * x[:, 1] / rr, vt * x[:, 0] / rr, 0 * rr], 1).astype(np.float32)
+    model = sim.turbulence
+    sim.fluid.set_numpy("v", v)
+    model.initialise(sim)
+    core = (rr < 0.1) & (np.abs(x[:, 2]) < 0.15)
+    target = sim.fluid.numpy("omega_prev")[core, 2].mean()
+    sim.fluid.set_numpy("v", 0.9 * v)
+    before = 0.9 * target                                    # the curl is linear in v
+    sim.dt = 0.005
+    model.apply(sim)
+    after = sim.fluid.numpy("omega_prev")[core, 2].mean()
+    assert model.stats["turbulence_energy"] > 0
+    assert before < after < target
+
+
+def _dam_break(model):
+    sim = rankine.build("dam_break", {"Configuration.particleRadius": 0.025, "Materials.0.vorticityMethod": model})
+    sim.refresh_density()
+    e_prev = sum(energies(sim))
+    added, rest = [], []
+    while sim.t < 1.0:
+        st = sim.step()
+        e = st["kinetic_energy"] + st["potential_energy"]
+        added.append(st["turbulence_energy"])
+        rest.append(e_prev - e + st["turbulence_energy"])    # what the rest of the step dissipated
+        e_prev = e
+    return np.array(added), np.array(rest)
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_s3_dam_break_energy_added_against_dissipation(model):
+    added, rest = _dam_break(model)
+    over = added - rest
+    bad = over > 0
+    print(f"{model}: {len(added)} steps, added {added.sum():+.3f} J in total, {bad.sum()} steps above the "
+          f"step's dissipation, by up to {max(over.max(), 0):.3f} J (largest dissipation {rest.max():.3f} J)")
+    assert added.sum() < rest.sum()                          # no surge over the run
+    if model == "rankine":
+        # the paper's claim, per step: allowed to fail in at most 1 % of the steps, by at most 5 %
+        # of the largest per-step dissipation (measured: 1 step, 0.07 J of 2.1 J)
+        assert bad.mean() <= 0.01 and over.max() < 0.05 * rest.max()
