@@ -12,7 +12,7 @@ Measured at this resolution (40 layers, 5,120 particles), scene settings (maxErr
   particles keep small density errors and their pressures scatter; the issue's 5 % per particle is
   only just met, or missed).
 * IISPH: profile 1.0 %, per-particle 4.8 %. At 0.01 % it needs more than the 100 allowed iterations
-  on this 40-layer tank (it stops at the cap with 0.016 %); DFSPH just makes it. Both stop correctly.
+  on this 40-layer tank and stops at the cap; DFSPH just makes it. Both keep their stopping rule.
 * WCSPH (stiffness 50 kPa, exponent 7): it is compressible and explicit, so it rings: a column that
   starts uncompressed falls into its Tait compression and oscillates acoustically, damped only by the
   viscosity. It is therefore settled for 2 s and averaged over 0.3 s. The time-averaged pressure is
@@ -103,7 +103,9 @@ def test_settled_tank_matches_hydrostatic_pressure(solver):
 def test_iisph_converges_on_settled_tank_like_dfsph():
     """At maxError 0.05 % (the value SPlisHSPlasH's shipped scenes use) both solvers reach the
     tolerance in every step of the settled window, within maxIterations; IISPH's relaxed Jacobi
-    needs a comparable number of iterations to DFSPH's density solve (measured 39.5 vs 34.5 mean)."""
+    (omega 0.5) needs about twice DFSPH's density-solve iterations: measured 71.5 vs 34.7 mean.
+    (With SPlisHSPlasH's error measure, which counts only particles with p > 0 and mixes new and old
+    pressures, it reported 39.5; rankine measures the true residual of the iterate, as DFSPH does.)"""
     its = {}
     for solver in ("dfsph", "iisph"):
         run = settled(solver, 0.05)
@@ -114,4 +116,4 @@ def test_iisph_converges_on_settled_tank_like_dfsph():
             assert st["pressure_iterations"] < params.maxIterations, (solver, st)
         its[solver] = np.mean([st["pressure_iterations"] for st in run["stats"]])
     ratio = its["iisph"] / its["dfsph"]
-    assert 0.5 < ratio < 2.0, its
+    assert 1.0 < ratio < 2.5, its

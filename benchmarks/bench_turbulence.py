@@ -1,0 +1,169 @@
+"""Turbulence models: cost per step, and energy/enstrophy over a dam break, rankine vs SPlisHSPlasH.
+
+Usage:
+  python benchmarks/bench_turbulence.py cost   [--radius 0.0063] [--steps 60]
+  python benchmarks/bench_turbulence.py curves [--radius 0.0063] [--until 1.0] [--out benchmarks/curves]
+
+The scene is the dam break of bench_vs_splishsplash.py (DFSPH, Akinci boundaries, fixed dt 2 ms,
+maxError 0.05 %, standard viscosity 0.01); r = 0.0063 m gives 115K fluid particles. Models:
+none, rankine (Wang et al. 2020, defaults: beta 0.6, nu 0.05), micropolar (Bender et al. 2017,
+SPlisHSPlasH defaults), vorticity_confinement (epsilon 0.01), vorticity_refinement (Liu et al.
+2021, coefficient 1, nu 0.05). Each run is its own subprocess with 2 threads.
+
+cost: median ms per step (steps after the first 5) with each model; for rankine also the model's
+own stage time; for SPlisHSPlasH (pysplishsplash 2.19: vorticityMethod 1 micropolar, 2 vorticity
+confinement, 3 vorticity refinement) the step time with and without the model. The cost of a model
+is (ms with - ms without) / ms without, from the same run of this script.
+
+curves: kinetic energy, enstrophy (sum m |omega|^2, the SPH curl with V_j = m_j / rho_j; the
+baseline computes it with Configuration.computeVorticity) and the energy each model added, at
+every 0.1 s; a CSV per model and a PNG of both curves in --out.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from bench_vs_splishsplash import BOX, SPLISH, _run, scene  # noqa: E402
+
+MODELS = ["none", "rankine", "micropolar", "vorticity_confinement", "vorticity_refinement"]
+SPLISH_IDS = {"none": 0, "micropolar": 1, "vorticity_confinement": 2, "vorticity_refinement": 3}
+
+RANKINE_COST = r'''
+import json, sys, statistics
+import rankine
+from rankine import backend
+backend.init("cpu", threads=2)
+sim = rankine.build(sys.argv[1])
+ms, turb = [], []
+for k in range(int(sys.argv[2])):
+    st = sim.step()
+    if k >= 5:
+        ms.append(st["step_ms"]); turb.append(st["turbulence_ms"])
+print("RESULT", json.dumps({"n": sim.fluid.n, "ms": statistics.median(ms), "turb_ms": statistics.median(turb),
+                            "its": st["pressure_iterations"] + st["divergence_iterations"]}))
+'''
+
+RANKINE_CURVES = r'''
+import json, sys, csv
+import rankine
+from rankine import backend
+backend.init("cpu", threads=2)
+sim = rankine.build(sys.argv[1])
+until, out = float(sys.argv[2]), sys.argv[3]
+rows, added = [], 0.0
+next_t = 0.0
+while sim.t < until - 1e-9:
+    st = sim.step()
+    added += st["turbulence_energy"]
+    if sim.t >= next_t - 1e-9:
+        rows.append({"time": sim.t, "kinetic_energy": st["kinetic_energy"], "enstrophy": st["enstrophy"],
+                     "added_energy": added, "step_ms": st["step_ms"]})
+        next_t += 0.1
+with open(out, "w", newline="") as fh:
+    w = csv.DictWriter(fh, fieldnames=list(rows[0])); w.writeheader(); w.writerows(rows)
+print("RESULT", json.dumps({"rows": rows, "n": sim.fluid.n}))
+'''
+
+
+def _scene_file(tmp: Path, r: float, model: str, splish: bool) -> Path:
+    s = scene(r, str(tmp / "UnitBox.obj"), "dfsph")
+    mat = s["Materials"][0]
+    if splish:
+        mat["vorticityMethod"] = SPLISH_IDS[model]
+    else:
+        mat["vorticityMethod"] = model
+        if model == "none":
+            s["Configuration"]["computeVorticity"] = True
+    f = tmp / f"dam_{'sph' if splish else 'rk'}_{model}_{r}.json"
+    f.write_text(json.dumps(s, indent=1))
+    return f
+
+
+def cost(a, tmp, env):
+    rows = {}
+    for model in MODELS:
+        rk = _run(RANKINE_COST, [str(_scene_file(tmp, a.radius, model, False)), str(a.steps)], env)
+        sp = {}
+        if model in SPLISH_IDS:
+            sp = _run(SPLISH, [str(_scene_file(tmp, a.radius, model, True)), str(a.steps), str(tmp / "out")],
+                      dict(env, LD_PRELOAD="/lib/x86_64-linux-gnu/libGLdispatch.so.0"))
+        rows[model] = (rk, sp)
+        print(f"# {model}: rankine {rk} | splishsplash {sp}", flush=True)
+    nan = float("nan")
+    rk0, sp0 = rows["none"][0].get("ms", nan), rows["none"][1].get("ms", nan)
+    print(f"\ndam break r = {a.radius} m, {rows['none'][0].get('n')} fluid particles (rankine), DFSPH, dt 2 ms, "
+          f"median of {a.steps - 5} steps")
+    print("\n| model | rankine ms/step | rankine cost (step) | rankine model stage ms (share of step) | "
+          "SPlisHSPlasH ms/step | SPlisHSPlasH cost (step) |")
+    print("|---|---|---|---|---|---|")
+    for model, (rk, sp) in rows.items():
+        ms = rk.get("ms", nan)
+        sms = sp.get("ms", nan) if sp else nan
+        stage = rk.get("turb_ms", nan)
+        print(f"| {model} | {ms:.1f} | {(ms - rk0) / rk0:+.1%} | {stage:.1f} ({stage / ms:.1%}) | "
+              f"{sms:.1f} | {(sms - sp0) / sp0:+.1%} |")
+
+
+def curves(a, tmp, env):
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    results = {}
+    for model in MODELS:
+        res = _run(RANKINE_CURVES, [str(_scene_file(tmp, a.radius, model, False)), str(a.until),
+                                    str(out / f"{model}.csv")], env)
+        results[model] = res.get("rows", [])
+        print(f"# {model}: {len(results[model])} rows {res.get('error', '')}", flush=True)
+    times = [r["time"] for r in results["none"]]
+    for key, unit in (("kinetic_energy", "J"), ("enstrophy", "kg/s^2"), ("added_energy", "J")):
+        print(f"\n{key} [{unit}] at t [s]")
+        print("| t | " + " | ".join(MODELS) + " |")
+        print("|---" * (len(MODELS) + 1) + "|")
+        for k, t in enumerate(times):
+            vals = [results[m][k][key] if k < len(results[m]) else float("nan") for m in MODELS]
+            print(f"| {t:.2f} | " + " | ".join(f"{v:.4g}" for v in vals) + " |")
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, axs = plt.subplots(1, 2, figsize=(11, 4))
+        for m in MODELS:
+            t = [r["time"] for r in results[m]]
+            axs[0].plot(t, [r["kinetic_energy"] for r in results[m]], label=m)
+            axs[1].plot(t, [r["enstrophy"] for r in results[m]], label=m)
+        axs[0].set(xlabel="t [s]", ylabel="kinetic energy [J]")
+        axs[1].set(xlabel="t [s]", ylabel="enstrophy sum m|omega|^2 [kg/s^2]")
+        axs[0].legend()
+        fig.tight_layout()
+        fig.savefig(out / "energy_enstrophy.png", dpi=110)
+        print(f"\nplot: {out / 'energy_enstrophy.png'}")
+    except ImportError:
+        pass
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("mode", choices=["cost", "curves"])
+    ap.add_argument("--radius", type=float, default=0.0063)
+    ap.add_argument("--steps", type=int, default=60)
+    ap.add_argument("--until", type=float, default=1.0)
+    ap.add_argument("--out", default=str(HERE / "curves"))
+    a = ap.parse_args()
+    tmp = Path(tempfile.mkdtemp(prefix="rk_turb_"))
+    shutil.copy(BOX, tmp / "UnitBox.obj")
+    env = dict(os.environ, OMP_NUM_THREADS="2")
+    (cost if a.mode == "cost" else curves)(a, tmp, env)
+    print(f"\nmachine: {os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}, OMP_NUM_THREADS=2 / quadrants 2 threads")
+
+
+if __name__ == "__main__":
+    main()
