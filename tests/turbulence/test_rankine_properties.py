@@ -157,6 +157,7 @@ def test_p8_p9_planar_tube_no_stretching_and_laplacian_matches(lat):
     inner = interior(pr.x)
     curl = pr.curl(v)
     dt = 0.01
+    model.limit_diffusion = False          # the operator itself, not the stability limit
     model.nu = 0.0
     model.dissipated(sim, dt)
     stretch = (sim.fluid.numpy("delta_omega") - w + curl) / dt
@@ -165,6 +166,7 @@ def test_p8_p9_planar_tube_no_stretching_and_laplacian_matches(lat):
     model.dissipated(sim, dt)
     lap = (sim.fluid.numpy("delta_omega") - w + curl) / dt - stretch
     model.nu = NU
+    model.limit_diffusion = True
     rr2 = pr.x[:, 0] ** 2 + pr.x[:, 1] ** 2
     lap_an = wz * (4 / sigma ** 2) * (rr2 / sigma ** 2 - 1)
     err = np.abs(lap[inner, 2] - lap_an[inner]).max() / np.abs(lap_an).max()

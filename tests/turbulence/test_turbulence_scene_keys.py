@@ -57,7 +57,8 @@ def test_block_entry_wins_over_flat_key_and_defaults_are_the_papers():
     p = ld.scene.Materials[0].rankine
     assert p.beta == 0.3
     d = load_scene(_scene({"vorticityMethod": "rankine"})).scene.Materials[0].rankine
-    assert (d.beta, d.kinematicViscosity, d.core, d.idealModel, d.limitCoreRadius) == (0.6, 0.05, True, "eq2", True)
+    assert (d.beta, d.kinematicViscosity, d.core, d.idealModel, d.limitCoreRadius, d.limitDiffusion) == \
+        (0.6, 0.05, True, "eq2", True, True)
 
 
 def test_dotted_block_names_can_be_overridden():
@@ -84,10 +85,16 @@ def test_fine_resolution_defaults_are_limited_with_a_warning():
     s["Configuration"].update(particleRadius=0.01, cflMaxTimeStepSize=0.005)    # ALGORITHM.md: bound ~2.5
     ld = load_scene(s)
     w = [x for x in ld.warnings if "Wang et al. 2020" in x]
-    assert len(w) == 1 and "limited to the stable" in w[0]
+    assert len(w) == 2 and "r_c is limited to" in w[0] and "limited to 0.00536 m^2/s" in w[1], w
     sim = rankine.build(ld)
-    assert sim.turbulence.core_radius(0.005) == pytest.approx(0.02 / np.sqrt(2.24), rel=1e-6)
-    s["Configuration"]["particleRadius"] = 0.025                                  # bound 0.36 at d = 0.05
+    model = sim.turbulence
+    assert model.core_radius(0.005) == pytest.approx(0.02 * np.sqrt(0.5 / 2.24), rel=1e-6)
+    assert model.diffusion(0.005) == pytest.approx(0.067 * 0.02 ** 2 / 0.005, rel=1e-6)
+    assert model.diffusion(0.0005) == 0.05                                        # small dt: the paper's nu
+    s["Configuration"]["particleRadius"] = 0.025     # gain bound 0.41 at d = 0.05: r_c is the paper's
+    w = [x for x in load_scene(s).warnings if "Wang et al. 2020" in x]
+    assert len(w) == 1 and "explicit diffusion nu dt / d^2 = 0.1 " in w[0], w
+    s["Configuration"]["cflMaxTimeStepSize"] = 0.002                               # 0.04 d^2: nothing limited
     assert not any("Wang et al. 2020" in x for x in load_scene(s).warnings)
 
 

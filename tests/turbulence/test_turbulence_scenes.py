@@ -3,24 +3,27 @@ three comparison models, and what they show about the paper's claims.
 
 Measured on this machine (the numbers the assertions are built around, so a change shows):
 * S1, settled tank (r = 0.02 m, 1,200 particles, 1.5 s): mean kinetic energy over the last 0.5 s,
-  relative to no model: DFSPH rankine 0.53, micropolar 1.07, confinement 0.80, refinement 0.73;
-  IISPH 0.33, 0.97, 1.07, 0.44. No model adds energy to a fluid at rest beyond the solver's noise.
+  relative to no model: DFSPH rankine 0.64, micropolar 1.08, confinement 0.92, refinement 0.74;
+  IISPH 0.31, 0.97, 1.00, 0.44. No model adds energy to a fluid at rest beyond the solver's noise.
 * S2, a Lamb-Oseen vortex tube (Gamma 0.5 m^2/s, sigma 0.12 m) in a closed 0.8 m box without
   gravity or viscosity, 0.6 s at dt 5 ms: kinetic energy 19.8 J ->
-  16.5 (no model), 11.0 (beta 0.2), 6.6 (0.4), 4.7 (0.6); enstrophy 2000 -> 4260, 2270, 870, 550.
+  16.4 (no model), 12.2 (beta 0.2), 7.5 (0.4), 5.3 (0.6); enstrophy 2000 -> 4280, 2650, 1130, 690.
   **The paper's expectation that energy and enstrophy decay more slowly as beta grows is refuted
   here: they decay faster, monotonically in beta.** Why: R drives the SPH curl towards the eq. 2
   "ideal" vorticity in both directions. Without a viscosity model SPH's particle noise raises the
   curl (the enstrophy doubles with no model), R counts that as excess (delta_omega < 0) and removes
-  it, and with the default nu = 0.05 m^2/s the ideal itself diffuses strongly (Re ~ 2 here). With
-  the vorticity artificially lost (v scaled by 0.9) R does put energy back (test_p10 and the unit
-  test below). Kinetic energy never rises in a step at beta 0.6 (without a model it rises by up to
-  0.1 J from the pressure solve; at beta 0.2 by 0.05 J).
-* S3, dam break (r = 0.025 m, 1 s, about 510 steps): Rankine's added energy exceeded the rest of the
-  step's dissipation in 1 step (by 0.07 J, a step in which the solver itself added energy; the
-  largest per-step dissipation is 2.1 J) and removed 38 J in total; micropolar: 1 step, 0.09 J;
-  vorticity confinement: 2 steps, up to 0.82 J, +0.7 J in total; vorticity refinement (Liu 2021):
-  5 steps, up to 0.95 J.
+  it, and with nu = 0.05 m^2/s the ideal itself diffuses strongly (Re ~ 2 here; eq. 2 uses the
+  stability-limited 0.034 m^2/s at this dt). With nu = 0.005: 15.4 J, still below no model. With the
+  vorticity artificially lost (v scaled by 0.9) R does put energy back (the unit test below).
+  Kinetic energy never rises in a step at beta 0.6 (with no model it rises by up to 0.09 J from the
+  pressure solve; at beta 0.2 by 0.05 J).
+* S3, dam break (r = 0.025 m, 1 s, about 500 steps): Rankine's added energy exceeded the rest of the
+  step's dissipation in 1-2 steps, steps in which the solver itself added energy while R added
+  nothing there (R's largest addition in any step: 0.03 J; largest step dissipation 1.8-2.0 J); in
+  total R removed 37 J. Micropolar: 0-2 steps, +0.009 J in total; vorticity confinement: 6 steps,
+  up to 0.38 J, +0.64 J in total; vorticity refinement (Liu 2021): 2 steps, up to 0.88 J, and a
+  largest single addition of 0.35 J (-56 J in total). Runs differ slightly from run to run
+  (parallel reductions).
 """
 import functools
 
@@ -98,7 +101,7 @@ def test_s2_decaying_vortex_energy_is_ordered_in_beta_and_never_rises_at_default
 def test_s2_unsafe_setting_is_warned_and_limited_by_default():
     unsafe = {"beta": 1.0, "kinematicViscosity": 0.1}                 # gain bound 2.24 (r_c/d)^2 = 2.25
     ek_lim, _, warn_lim = _vortex_box(params=unsafe, T=0.3)
-    assert any("limited to the stable" in w and "2.25x" in w for w in warn_lim), warn_lim
+    assert any("r_c is limited to" in w and "2.25x" in w for w in warn_lim), warn_lim
     assert np.isfinite(ek_lim).all() and ek_lim.max() <= ek_lim[0] * 1.01
     ek_lit, _, warn_lit = _vortex_box(params=dict(unsafe, limitCoreRadius=False), T=0.3)
     assert any("limitCoreRadius is false" in w for w in warn_lit), warn_lit
@@ -152,6 +155,8 @@ def test_s3_dam_break_energy_added_against_dissipation(model):
           f"step's dissipation, by up to {max(over.max(), 0):.3f} J (largest dissipation {rest.max():.3f} J)")
     assert added.sum() < rest.sum()                          # no surge over the run
     if model == "rankine":
-        # the paper's claim, per step: allowed to fail in at most 1 % of the steps, by at most 5 %
-        # of the largest per-step dissipation (measured: 1 step, 0.07 J of 2.1 J)
-        assert bad.mean() <= 0.01 and over.max() < 0.05 * rest.max()
+        # the paper's claim, per step. It fails in a few steps where the solver itself added energy
+        # (the rest of the step's "dissipation" is negative); there R's own addition must be small:
+        # at most 1 % of the steps, and R adds under 2 % of the largest per-step dissipation in them
+        assert bad.mean() <= 0.01
+        assert added[bad].max(initial=0.0) < 0.02 * rest.max()

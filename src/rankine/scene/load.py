@@ -287,29 +287,40 @@ def _unsupported(scene: Scene, source: str, warnings: list[str]):
 
 
 def _rankine_stability(scene: Scene, m, i: int, warnings: list[str]):
-    """Warn when the Rankine refinement's per-step gain bound 2.24 (r_c/d)^2 exceeds 1 at the largest
-    step the scene can take (ALGORITHM.md section 6)."""
-    from ..turbulence.rankine_wang2020 import core_radius, gain_bound, stable_core_radius
+    """Warn when the Rankine refinement's stability limits act at the largest step the scene can take
+    (turbulence/rankine_wang2020.py: the gain bound 2.24 (r_c/d)^2 and the eq. 2 diffusion number)."""
+    from ..turbulence.rankine_wang2020 import (GAIN_TARGET, core_radius, gain_bound, stable_core_radius,
+                                               stable_diffusion)
 
     cfg = scene.Configuration
     p = m.rankine
     dt = cfg.timeStepSize if cfg.cflMethod == 0 else max(cfg.cflMaxTimeStepSize, cfg.timeStepSize)
     d = 2.0 * cfg.particleRadius
+    where = f"Materials.{i}.Wang et al. 2020"
     rc = core_radius(p.beta, p.kinematicViscosity, dt)
     g = gain_bound(rc, d)
-    if g <= 1.0:
-        return
-    stable = stable_core_radius(d)
-    where = f"Materials.{i}.Wang et al. 2020"
-    if p.limitCoreRadius:
-        warnings.append(f"{where}: r_c = beta sqrt(4 alpha nu dt) = {rc * 1e3:.3g} mm at dt = {dt:g} s would restore "
-                        f"up to {g:.2f}x the lost vorticity per step (gain bound 2.24 (r_c/d)^2 > 1, d = {d:g} m); "
-                        f"r_c is limited to the stable {stable * 1e3:.3g} mm ({stable / rc:.0%} of it, as if "
-                        f"beta = {p.beta * stable / rc:.3g}). limitCoreRadius: false turns the limit off")
-    else:
-        warnings.append(f"{where}: r_c = {rc * 1e3:.3g} mm at dt = {dt:g} s gives a gain bound 2.24 (r_c/d)^2 = "
-                        f"{g:.2f} > 1 (d = {d:g} m) and limitCoreRadius is false: vorticity can grow step by step "
-                        f"(stable r_c <= {stable * 1e3:.3g} mm)")
+    if g > GAIN_TARGET:
+        stable = stable_core_radius(d)
+        if p.limitCoreRadius:
+            warnings.append(f"{where}: r_c = beta sqrt(4 alpha nu dt) = {rc * 1e3:.3g} mm at dt = {dt:g} s would restore "
+                            f"up to {g:.2f}x the lost vorticity per step (gain bound 2.24 (r_c/d)^2, d = {d:g} m; above "
+                            f"{GAIN_TARGET} it is unstable in practice); r_c is limited to {stable * 1e3:.3g} mm "
+                            f"({stable / rc:.0%} of it, as if beta = {p.beta * stable / rc:.3g}). "
+                            "limitCoreRadius: false turns the limit off")
+        else:
+            warnings.append(f"{where}: r_c = {rc * 1e3:.3g} mm at dt = {dt:g} s gives a gain bound 2.24 (r_c/d)^2 = "
+                            f"{g:.2f} > {GAIN_TARGET} (d = {d:g} m) and limitCoreRadius is false: vorticity can grow "
+                            f"step by step (stable r_c <= {stable * 1e3:.3g} mm)")
+    nu_max = stable_diffusion(d, dt)
+    if p.idealModel == "eq2" and p.kinematicViscosity > nu_max:
+        ratio = p.kinematicViscosity * dt / d ** 2
+        if p.limitDiffusion:
+            warnings.append(f"{where}: eq. 2's explicit diffusion nu dt / d^2 = {ratio:.3g} at dt = {dt:g} s is above "
+                            f"the stable 0.134 (with a margin: 0.067); nu in eq. 2 is limited to {nu_max:.3g} m^2/s "
+                            f"(r_c keeps nu = {p.kinematicViscosity:g}). limitDiffusion: false turns the limit off")
+        else:
+            warnings.append(f"{where}: eq. 2's explicit diffusion nu dt / d^2 = {ratio:.3g} at dt = {dt:g} s is above "
+                            "the stable 0.134 and limitDiffusion is false: the ideal vorticity can oscillate and grow")
 
 
 def load_scene(source: str | Path | dict, overrides: Iterable[str] | dict | None = None) -> LoadedScene:

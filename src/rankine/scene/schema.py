@@ -116,7 +116,8 @@ class RankineParams(_Block):
     kinematicViscosity: float = Field(0.05, ge=0, description="nu [m^2/s] of eq. 2 and of r_c (a graphics-scale viscosity; water's 1e-6 does nothing)")
     core: bool = Field(True, description="solid-body core branch phi = 1 for r <= r_c (false: eq. 6 alone)")
     idealModel: Literal["eq2", "frozen"] = Field("eq2", description="omega_ideal from eq. 2, or the stored vorticity alone (ablation)")
-    limitCoreRadius: bool = Field(True, description="limit r_c to the stable d/sqrt(2.24) (false: literal method; the warning stays)")
+    limitCoreRadius: bool = Field(True, description="limit r_c to 0.47 d, where the gain bound 2.24 (r_c/d)^2 is 0.5 (false: literal method; the warning stays)")
+    limitDiffusion: bool = Field(True, description="limit nu in eq. 2 to 0.067 d^2/dt, half the explicit-Euler stability bound (false: literal; the warning stays)")
 
 
 class MicropolarParams(_Block):

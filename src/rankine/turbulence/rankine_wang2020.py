@@ -23,11 +23,21 @@ omega_prev starts as the curl of the initial velocity (A13), and is a persistent
 (re-sorted with the particles). beta = 0 gives r_c = 0: R3 and R4 are skipped and the run is
 bit-identical to the base solver.
 
-Stability (ALGORITHM.md section 6): R puts back a fraction G <= 2.24 (r_c/d)^2 of each step's loss
-(d = 2r, the particle spacing), and G > 1 lets vorticity grow. r_c does not shrink with the particle
-size, so the paper's defaults (beta 0.6, nu 0.05 m^2/s) exceed G = 1 at fine resolution or large dt.
-By default r_c is limited to the stable d / sqrt(2.24) = 0.668 d (``limitCoreRadius``); the scene
-loader warns when that happens and by how much. ``limitCoreRadius: false`` gives the literal method.
+Stability. Two project decisions, each a scene option that is on by default:
+* ``limitCoreRadius`` (ALGORITHM.md section 6): R puts back a fraction G <= 2.24 (r_c/d)^2 of each
+  step's loss (d = 2r, the particle spacing), and G > 1 lets vorticity grow. r_c does not shrink
+  with the particle size, so the paper's defaults (beta 0.6, nu 0.05 m^2/s) exceed G = 1 at fine
+  resolution or large dt. G = 1 is marginal: in a 115K dam break (d = 12.6 mm, dt 2 ms) r_c limited
+  to G = 1 still blew up within 25 steps, so r_c is limited to G_max = GAIN_TARGET = 0.5,
+  r_c <= d sqrt(0.5 / 2.24) = 0.47 d.
+* ``limitDiffusion``: eq. 2 is an explicit Euler step of nu Laplacian(omega), stable only for
+  nu dt <= 2 / |lambda_max| = 0.134 d^2 (lambda_max = -14.9 / d^2 for the L1 Laplacian on the
+  lattice). The paper's nu = 0.05 m^2/s exceeds it at fine resolution (0.63 d^2 at d = 12.6 mm,
+  dt 2 ms), and the ideal vorticity then oscillates and grows at the particle scale. nu in eq. 2 is
+  limited to nu dt <= DIFFUSION_LIMIT d^2 = 0.067 d^2 (half the bound); r_c keeps the full nu.
+The scene loader warns when either limit acts at the scene's largest step, and by how much; turning a
+limit off gives the literal method (the warning stays). Both limits are inactive at the paper-scale
+resolution d = 0.05 m with dt <= 2.5 ms (gain 0.41 at dt 5 ms; diffusion 0.1 d^2 at 5 ms is limited).
 """
 from __future__ import annotations
 
@@ -40,6 +50,8 @@ from .vorticity import CUTOFF_BAND, add_velocity, compute_curl, dissipated_vorti
 
 ALPHA_OSEEN = 1.25643
 GAIN_BOUND = 2.24          # largest per-step gain / (r_c/d)^2 on a lattice (Gaussian blob, sigma = 2d)
+GAIN_TARGET = 0.5          # the limited r_c keeps the gain bound at this value
+DIFFUSION_LIMIT = 0.067    # nu dt / d^2 allowed in eq. 2 (half the explicit-Euler bound 0.134)
 
 
 def core_radius(beta: float, nu: float, dt: float) -> float:
@@ -48,8 +60,13 @@ def core_radius(beta: float, nu: float, dt: float) -> float:
 
 
 def stable_core_radius(spacing: float) -> float:
-    """The r_c at which the gain bound 2.24 (r_c/d)^2 reaches 1."""
-    return spacing / math.sqrt(GAIN_BOUND)
+    """The r_c at which the gain bound 2.24 (r_c/d)^2 reaches GAIN_TARGET."""
+    return spacing * math.sqrt(GAIN_TARGET / GAIN_BOUND)
+
+
+def stable_diffusion(spacing: float, dt: float) -> float:
+    """The largest nu [m^2/s] of the explicit eq. 2 step that is stable with a margin of 2."""
+    return DIFFUSION_LIMIT * spacing * spacing / dt
 
 
 def gain_bound(rc: float, spacing: float) -> float:
@@ -89,6 +106,7 @@ class RankineRefinement:
         self.core = bool(params.core)
         self.eq2 = params.idealModel == "eq2"
         self.limit = bool(params.limitCoreRadius)
+        self.limit_diffusion = bool(params.limitDiffusion)
         self.spacing = float(spacing)
         self.initialised = False
         self.stats = {"turbulence_energy": 0.0, "rankine_core_radius": 0.0}
@@ -110,9 +128,13 @@ class RankineRefinement:
         compute_curl(sim, "v", "omega_prev")
         self.initialised = True
 
+    def diffusion(self, dt: float) -> float:
+        """nu used in eq. 2 (limited unless limitDiffusion is false)."""
+        return min(self.nu, stable_diffusion(self.spacing, dt)) if self.limit_diffusion else self.nu
+
     def dissipated(self, sim, dt: float):
         """R1 into the field delta_omega."""
-        dissipated_vorticity(sim, dt, self.nu, self.eq2)
+        dissipated_vorticity(sim, dt, self.diffusion(dt), self.eq2)
 
     def induced_velocity(self, sim, rc: float):
         """R3: delta_u from the field delta_omega with core radius rc."""

@@ -5,14 +5,16 @@
 Restated from ../shared/ALGORITHM.md section 9.2. Parameter ``vorticity`` = epsilon [m/s]
 (SPlisHSPlasH's name and default 0.01). Two neighbour passes over fluid neighbours:
 
-  omega_i = s sum_j (m_j/rho_i) (v_i - v_j) x gradW_ij       (s = +1: the curl, [FSJ01]/[MM13])
+  omega_i = s sum_j V_j (v_i - v_j) x gradW_ij               (s = +1: the curl, [FSJ01]/[MM13];
+                                                             the shared curl, V_j = m_j/rho_j)
   eta_i   = sum_j (m_j/rho_i) |omega_j| gradW_ij,  N_i = eta_i / |eta_i|
   a_i    += epsilon N_i x omega_i
 
 SPlisHSPlasH's VorticityConfinement uses s = -1 (minus the curl), which makes the force point
 against the rotation, so it damps vortices (ALGORITHM.md 9.2, measured on a Lamb-Oseen tube).
 rankine uses s = +1; ``splishsplashSign: true`` gives SPlisHSPlasH's behaviour for comparison.
-The exported ``vorticity`` is the curl (s = +1) in the m_j/rho_i form used here.
+SPlisHSPlasH weights the curl with m_j/rho_i; the two agree at uniform density. The exported
+``vorticity`` is the curl (s = +1).
 """
 from __future__ import annotations
 
@@ -20,21 +22,7 @@ import quadrants as qd
 
 from ..kernels.cubic_spline import grad_w
 from ..particles.container import FieldSpec
-from .vorticity import AccelerationWork
-
-
-@qd.kernel
-def _kernel_vorticity(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), rho: qd.template(),
-                      nbr: qd.template(), cnt: qd.template(), h: qd.f32, out: qd.template()):
-    for i in range(n):
-        xi = x[i]
-        vi = v[i]
-        s = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(cnt[i]):
-            j = nbr[i, k]
-            d = xi - x[j]
-            s += m[j] * (vi - v[j]).cross(grad_w(d, d.norm(), h))
-        out[i] = s / rho[i]
+from .vorticity import AccelerationWork, compute_curl
 
 
 @qd.kernel
@@ -78,7 +66,7 @@ class VorticityConfinement:
 
     def apply(self, sim):
         f, nb = sim.fluid, sim.neighbors
-        _kernel_vorticity(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, f["vorticity"])
+        compute_curl(sim, "v", "vorticity")
         _kernel_confinement(f.n, f["x"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, self.eps, self.sign,
                             f["vorticity"], f["a"], f["a_turbulence"])
         self.work.record(sim, "a_turbulence")
