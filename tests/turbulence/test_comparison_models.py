@@ -53,7 +53,8 @@ def test_stream_function_refinement_gain():
     """The Liu 2021 velocity from a delta_omega blob (sigma = 2d): curl at the centre +0.362 of delta_omega
     with coefficient 1 (ALGORITHM.md's 0.388 includes the r = h shell; the shared check made strict
     gives 0.362; see test_rankine_properties)."""
-    from rankine.turbulence.vorticity_refinement_liu2021 import _kernel_curl_psi, _kernel_stream
+    from rankine.turbulence.vorticity import compute_curl
+    from rankine.turbulence.vorticity_refinement_liu2021 import _kernel_stream
 
     sim = lattice_sim("vorticity_refinement")
     pr = Pairs(sim)
@@ -63,7 +64,7 @@ def test_stream_function_refinement_gain():
     f, nb = sim.fluid, sim.neighbors
     f.set_numpy("delta_omega", dw.astype(np.float32))
     _kernel_stream(f.n, f["x"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, f["delta_omega"], f["psi"])
-    _kernel_curl_psi(f.n, f["x"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, f["psi"], f["delta_u"])
+    compute_curl(sim, "psi", "delta_u")
     du = f.numpy("delta_u").astype(np.float64)
     assert pr.curl(du)[centre_index(pr.x), 2] == pytest.approx(0.362, abs=0.01)
 

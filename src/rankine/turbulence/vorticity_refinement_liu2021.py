@@ -7,7 +7,7 @@ Restated from ../shared/ALGORITHM.md section 9.3. The same R1 as the Rankine ref
 (``turbulence/vorticity.py``), then, over fluid neighbours (0 < r < h):
 
   psi_i   = (1 / 4 pi) sum_j V_j delta_omega_j / (r + 0.1 h)   (Biot-Savart, truncated)
-  dv_i    = sum_j V_j (psi_i - psi_j) x gradW_ij               (curl psi)
+  dv_i    = sum_j V_j (psi_i - psi_j) x gradW_ij               (curl psi: the shared SPH curl)
   v_i    += coefficient dv_i
   omega_prev_i = curl(v)_i of the refined velocity
 
@@ -22,7 +22,6 @@ import math
 
 import quadrants as qd
 
-from ..kernels.cubic_spline import grad_w
 from ..particles.container import FieldSpec
 from .vorticity import CUTOFF_BAND, add_velocity, compute_curl, dissipated_vorticity
 
@@ -43,20 +42,6 @@ def _kernel_stream(n: qd.i32, x: qd.template(), m: qd.template(), rho: qd.templa
             if r < cut:
                 s += (m[j] / rho[j]) * dw[j] / (r + EPS_R * h)
         psi[i] = c * s
-
-
-@qd.kernel
-def _kernel_curl_psi(n: qd.i32, x: qd.template(), m: qd.template(), rho: qd.template(), nbr: qd.template(),
-                     cnt: qd.template(), h: qd.f32, psi: qd.template(), du: qd.template()):
-    for i in range(n):
-        xi = x[i]
-        pi = psi[i]
-        s = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(cnt[i]):
-            j = nbr[i, k]
-            d = xi - x[j]
-            s += (m[j] / rho[j]) * (pi - psi[j]).cross(grad_w(d, d.norm(), h))
-        du[i] = s
 
 
 class VorticityRefinement:
@@ -88,7 +73,7 @@ class VorticityRefinement:
             self.initialised = True
         dissipated_vorticity(sim, sim.dt, self.nu, True)
         _kernel_stream(f.n, f["x"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, f["delta_omega"], f["psi"])
-        _kernel_curl_psi(f.n, f["x"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, f["psi"], f["delta_u"])
+        compute_curl(sim, "psi", "delta_u")                   # dv = curl psi, the same SPH curl as eq. 1
         energy = add_velocity(sim, "delta_u", self.coefficient)
         compute_curl(sim, "v", "omega_prev")
         self.stats = {"turbulence_energy": energy}
