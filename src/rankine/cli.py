@@ -59,7 +59,11 @@ class _Progress:
     def on_step(self, sim, stats):
         rate = sim.step_count / max(time.perf_counter() - self.t0, 1e-9)
         self.bar.set_postfix_str(f"{rate:.1f} steps/s, {sim.fluid.n} particles, dt {sim.dt:.2e}", refresh=False)
-        self.bar.update(1 if self.by_steps else round(min(sim.t, self.bar.total) - self.bar.n, 6))
+        if self.by_steps:
+            self.bar.update(1)
+        else:                                   # set n (summed float increments can overshoot the total)
+            self.bar.n = min(round(sim.t, 6), self.bar.total)
+            self.bar.update(0)
 
     def on_end(self, sim):
         self.bar.close()
