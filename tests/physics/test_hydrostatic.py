@@ -11,8 +11,9 @@ Measured at this resolution (40 layers, 5,120 particles), scene settings (maxErr
 * DFSPH: profile 0.7-0.9 %, per-particle 4.9-5.3 % (DFSPH stops on the average error, so single
   particles keep small density errors and their pressures scatter; the issue's 5 % per particle is
   only just met, or missed).
-* IISPH: profile 1.0 %, per-particle 4.8 %. At 0.01 % it needs more than the 100 allowed iterations
-  on this 40-layer tank and stops at the cap; DFSPH just makes it. Both keep their stopping rule.
+* IISPH: profile 1.0 %, per-particle 4.9 %. At 0.01 % it needs more than the 100 allowed iterations
+  on this 40-layer tank and stops at the cap with 0.032 % (its true residual); DFSPH just makes it.
+  Both keep their stopping rule.
 * WCSPH (stiffness 50 kPa, exponent 7): it is compressible and explicit, so it rings: a column that
   starts uncompressed falls into its Tait compression and oscillates acoustically, damped only by the
   viscosity. It is therefore settled for 2 s and averaged over 0.3 s. The time-averaged pressure is
