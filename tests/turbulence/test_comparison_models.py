@@ -24,7 +24,7 @@ def test_confinement_spins_vortex_up_and_splishsplash_sign_damps_it(compat, expe
     sim.fluid.set_numpy("v", v.astype(np.float32))
     sim.fluid["a"].fill(0.0)
     sim.turbulence.apply(sim)
-    a = sim.fluid.numpy("a_turbulence")
+    a = sim.fluid.numpy("a")                 # a was zeroed: it holds the model's acceleration
     ring = interior(x) & (np.abs(np.hypot(x[:, 0], x[:, 1]) - 0.12) < 0.03)
     along = np.mean(np.einsum("ia,ia->i", a[ring], v[ring]) / np.linalg.norm(v[ring], axis=1))
     assert along == pytest.approx(expected, rel=0.03)
@@ -46,7 +46,7 @@ def test_micropolar_angular_velocity_relaxes_to_half_the_curl():
     w = sim.fluid.numpy("omega")[inner]
     assert w[:, 2].mean() == pytest.approx(1.02, abs=0.02)
     deep = interior(x, margin=4.5)        # neighbours with uniform omega: no force (scale nu_t Omega / d = 20)
-    assert np.abs(sim.fluid.numpy("a_turbulence")[deep]).max() < 1e-3
+    assert np.abs(sim.fluid.numpy("a")[deep]).max() < 1e-3   # a was zeroed before the last application
 
 
 def test_stream_function_refinement_gain():

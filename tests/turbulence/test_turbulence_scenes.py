@@ -128,7 +128,7 @@ def test_s2_lost_vorticity_is_put_back():
     sim.dt = 0.005
     model.apply(sim)
     after = sim.fluid.numpy("omega_prev")[core, 2].mean()
-    assert model.stats["turbulence_energy"] > 0
+    assert model.energy(sim.dt) > 0
     assert before < after < target
 
 

@@ -73,10 +73,12 @@ def turbulence_model(material, spacing: float):
     from ..turbulence.vorticity_refinement_liu2021 import VorticityRefinement
 
     method, p = material.vorticityMethod, material.vorticity_params()
+    if method == "none":
+        return None
     if method == "rankine":
         return RankineRefinement(p, spacing)
     return {"micropolar": Micropolar, "vorticity_confinement": VorticityConfinement,
-            "vorticity_refinement": VorticityRefinement}.get(method, lambda p: None)(p)
+            "vorticity_refinement": VorticityRefinement}[method](p)
 
 
 def stages_for(scene, material) -> list:

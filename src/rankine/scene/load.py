@@ -37,13 +37,6 @@ KNOWN_IGNORED = {
     "": {"Simulation", "cameraPosition", "cameraLookat", "description"},
 }
 # flat solver keys that SPlisHSPlasH puts straight into Configuration
-# SPlisHSPlasH puts solver settings flat in Configuration; they go to every solver block that has
-# the key (an explicit block entry wins), so one scene runs with any simulationMethod.
-SOLVER_BLOCKS = {
-    "DFSPH": {"minIterations", "maxIterations", "maxError", "maxIterationsV", "maxErrorV", "enableDivergenceSolver"},
-    "IISPH": {"minIterations", "maxIterations", "maxError"},
-    "WCSPH": {"stiffness", "exponent"},
-}
 
 
 @dataclass
@@ -144,19 +137,32 @@ def parse_overrides(items: Iterable[str] | dict | None) -> list[tuple[str, Any]]
     return out
 
 
+def _into_block(parent: dict, name: str, entries: dict):
+    """Merge ``entries`` into the block parent[name]; an entry already in the block wins."""
+    block = parent.setdefault(name, {})
+    if isinstance(block, dict):
+        for k, v in entries.items():
+            block.setdefault(k, v)
+
+
 def _normalise(data: dict) -> dict:
+    """SPlisHSPlasH writes solver and vorticity-method settings flat in Configuration and in the
+    material; they go into their blocks (an entry in the block wins). A flat solver key goes to
+    every solver block that has it, so one scene runs with any simulationMethod; a flat material key
+    goes to the selected vorticity method's block ("vorticity" means nu_t, epsilon or the refinement
+    coefficient depending on the method)."""
+    from .schema import ConfigBlock, VORTICITY_BLOCKS, VORTICITY_METHODS, VORTICITY_NAMES_ONLY, VORTICITY_PARAMS
+    from .schema import _method_name, block_keys
+
     data = copy.deepcopy(data)
     cfg = data.get("Configuration")
     if isinstance(cfg, dict):
-        keys = set().union(*SOLVER_BLOCKS.values())
-        flat = {k: cfg.pop(k) for k in list(cfg) if k in keys}
-        for name, allowed in SOLVER_BLOCKS.items():
-            mine = {k: v for k, v in flat.items() if k in allowed}
+        solvers = {name: block_keys(ConfigBlock.model_fields[name].annotation) for name in ("DFSPH", "IISPH", "WCSPH")}
+        flat = {k: cfg.pop(k) for k in list(cfg) if any(k in keys for keys in solvers.values())}
+        for name, keys in solvers.items():
+            mine = {k: v for k, v in flat.items() if k in keys}
             if mine:
-                block = cfg.setdefault(name, {})
-                if isinstance(block, dict):
-                    for k, v in mine.items():
-                        block.setdefault(k, v)
+                _into_block(cfg, name, mine)
         rho0 = cfg.get("density0")
         if rho0 is not None and isinstance(data.get("Materials"), list):
             for m in data["Materials"]:
@@ -172,38 +178,17 @@ def _normalise(data: dict) -> dict:
                 for k in ("viscosity", "viscosityBoundary"):
                     if k in block:
                         m.setdefault(k, block[k])
-            _vorticity_block(m)
+            try:
+                method = _method_name(m.get("vorticityMethod", 0), VORTICITY_METHODS, "vorticityMethod",
+                                      VORTICITY_NAMES_ONLY)
+            except ValueError:
+                continue                         # reported by validation, with its place
+            if method != "none":
+                keys = block_keys(VORTICITY_PARAMS[method])
+                flat = {k: m.pop(k) for k in list(m) if k in keys}
+                if flat:
+                    _into_block(m, VORTICITY_BLOCKS[method], flat)
     return data
-
-
-VORTICITY_FLAT = {"vorticity", "viscosityOmega", "inertiaInverse", "kinematicViscosity", "kinetmaticViscosity",
-                  "beta"}
-
-
-def _vorticity_block(m: dict):
-    """SPlisHSPlasH writes the vorticity method's parameters flat in the material ("vorticity" means
-    nu_t, epsilon or the refinement coefficient depending on the method); move them into the selected
-    method's block (an entry in the block wins). SPlisHSPlasH's spelling kinetmaticViscosity is accepted."""
-    from .schema import VORTICITY_BLOCKS, VORTICITY_METHODS, VORTICITY_NAMES_ONLY, _method_name
-
-    for block in VORTICITY_BLOCKS.values():
-        b = m.get(block)
-        if isinstance(b, dict) and "kinetmaticViscosity" in b:
-            b.setdefault("kinematicViscosity", b.pop("kinetmaticViscosity"))
-    try:
-        method = _method_name(m.get("vorticityMethod", 0), VORTICITY_METHODS, "vorticityMethod", VORTICITY_NAMES_ONLY)
-    except ValueError:
-        return                                   # reported by validation, with its place
-    flat = {k: m.pop(k) for k in list(m) if k in VORTICITY_FLAT}
-    if method == "none" or not flat:
-        m.update(flat)                           # left for the unknown-key warnings
-        return
-    if "kinetmaticViscosity" in flat:
-        flat.setdefault("kinematicViscosity", flat.pop("kinetmaticViscosity"))
-    b = m.setdefault(VORTICITY_BLOCKS[method], {})
-    if isinstance(b, dict):
-        for k, v in flat.items():
-            b.setdefault(k, v)
 
 
 def _format_validation(exc: ValidationError, source: str) -> str:

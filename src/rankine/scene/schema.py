@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import AliasChoices, BaseModel, ConfigDict, Field, field_validator, model_validator
 
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 
@@ -37,21 +37,22 @@ class _Block(BaseModel):
     model_config = ConfigDict(extra="allow", populate_by_name=True)
 
 
-class DFSPHParams(_Block):
-    """[BK15] DFSPH solver settings; errors in percent of rho0."""
+class DensitySolveParams(_Block):
+    """The density solve's stopping rule; the error in percent of rho0."""
     minIterations: int = Field(2, ge=0, description="minimum density-solve iterations")
     maxIterations: int = Field(100, ge=1, description="maximum density-solve iterations")
     maxError: float = Field(0.01, gt=0, description="average density error to stop at [% of rho0]")
+
+
+class DFSPHParams(DensitySolveParams):
+    """[BK15] DFSPH solver settings: the density solve's, plus the divergence solve's."""
     maxIterationsV: int = Field(100, ge=1, description="maximum divergence-solve iterations")
     maxErrorV: float = Field(0.1, gt=0, description="average divergence error to stop at [% of rho0 / dt]")
     enableDivergenceSolver: bool = True
 
 
-class IISPHParams(_Block):
-    """[II14] IISPH solver settings; the error in percent of rho0 (relaxation 0.5 and warm start 0.5 are fixed)."""
-    minIterations: int = Field(2, ge=0, description="minimum pressure iterations")
-    maxIterations: int = Field(100, ge=1, description="maximum pressure iterations")
-    maxError: float = Field(0.01, gt=0, description="average density error to stop at [% of rho0]")
+class IISPHParams(DensitySolveParams):
+    """[II14] IISPH solver settings (relaxation 0.5 and warm start 0.5 are fixed)."""
 
 
 class WCSPHParams(_Block):
@@ -113,7 +114,8 @@ class RankineParams(_Block):
     """[P] Wang et al. 2020, the Rankine-vortex refinement (turbulence/rankine_wang2020.py); defaults
     from ../shared/ALGORITHM.md section 12."""
     beta: float = Field(0.6, ge=0, le=1, description="core-radius factor beta [-]: r_c = beta sqrt(4 alpha nu dt) (paper default 0.6)")
-    kinematicViscosity: float = Field(0.05, ge=0, description="nu [m^2/s] of eq. 2 and of r_c (a graphics-scale viscosity; water's 1e-6 does nothing)")
+    kinematicViscosity: float = Field(0.05, ge=0, description="nu [m^2/s] of eq. 2 and of r_c (a graphics-scale viscosity; water's 1e-6 does nothing)",
+                                      validation_alias=AliasChoices("kinematicViscosity", "kinetmaticViscosity"))
     core: bool = Field(True, description="solid-body core branch phi = 1 for r <= r_c (false: eq. 6 alone)")
     idealModel: Literal["eq2", "frozen"] = Field("eq2", description="omega_ideal from eq. 2, or the stored vorticity alone (ablation)")
     limitCoreRadius: bool = Field(True, description="limit r_c to 0.47 d, where the gain bound 2.24 (r_c/d)^2 is 0.5 (false: literal method; the warning stays)")
@@ -136,12 +138,25 @@ class ConfinementParams(_Block):
 class RefinementParams(_Block):
     """Liu et al. 2021 stream-function vorticity refinement, SPlisHSPlasH names and defaults."""
     vorticity: float = Field(1.0, ge=0, description="refinement coefficient [-]")
-    kinematicViscosity: float = Field(0.05, ge=0, description="nu [m^2/s] of eq. 2")
+    kinematicViscosity: float = Field(0.05, ge=0, description="nu [m^2/s] of eq. 2 (SPlisHSPlasH spells it kinetmaticViscosity)",
+                                      validation_alias=AliasChoices("kinematicViscosity", "kinetmaticViscosity"))
 
 
-# per-method blocks in a material (SPlisHSPlasH's names) and the flat keys SPlisHSPlasH files use
+# per-method blocks in a material (SPlisHSPlasH's names) and their parameter models
 VORTICITY_BLOCKS = {"micropolar": "Bender et al. 2017", "vorticity_confinement": "Vorticity confinement",
                     "vorticity_refinement": "Liu et al. 2021", "rankine": "Wang et al. 2020"}
+VORTICITY_PARAMS = {"micropolar": MicropolarParams, "vorticity_confinement": ConfinementParams,
+                    "vorticity_refinement": RefinementParams, "rankine": RankineParams}
+
+
+def block_keys(model: type[BaseModel]) -> set[str]:
+    """Every key a parameter block accepts: field names and their alternative spellings."""
+    keys = set()
+    for name, f in model.model_fields.items():
+        keys.add(name)
+        if isinstance(f.validation_alias, AliasChoices):
+            keys.update(c for c in f.validation_alias.choices if isinstance(c, str))
+    return keys
 
 
 class Material(_Block):
@@ -170,9 +185,8 @@ class Material(_Block):
 
     def vorticity_params(self):
         """The parameter block of the selected vorticity method (None for 'none')."""
-        attr = {"micropolar": "micropolar", "vorticity_confinement": "confinement",
-                "vorticity_refinement": "refinement", "rankine": "rankine"}.get(self.vorticityMethod)
-        return getattr(self, attr) if attr else None
+        cls = VORTICITY_PARAMS.get(self.vorticityMethod)
+        return next((getattr(self, n) for n, f in type(self).model_fields.items() if f.annotation is cls), None)
 
 
 class FluidBlock(_Block):

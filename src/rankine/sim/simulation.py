@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import backend
 from ..boundary.akinci2012 import Boundary
-from ..diagnostics.energy import angular_momentum, energies
+from ..diagnostics.energy import fluid_diagnostics
 from ..turbulence.vorticity import enstrophy
 from ..neighbors.search import NeighborSearch
 from ..particles.container import FieldSpec, ParticleSet
@@ -85,10 +85,9 @@ class Simulation:
         t0 = time.perf_counter()
         ms = pipeline.step(self)
         total = (time.perf_counter() - t0) * 1e3
-        ek, ep = energies(self)
+        ek, ep, (lx, ly, lz) = fluid_diagnostics(self)
         if not (math.isfinite(ek) and math.isfinite(ep)):
             raise InstabilityError(f"non-finite energy at step {self.step_count}, t = {self.t:.6g} s")
-        lx, ly, lz = angular_momentum(self)
         st = {"step": self.step_count, "time": self.t, "dt": self.dt, "n_fluid": self.fluid.n,
               "kinetic_energy": ek, "potential_energy": ep, "max_speed": self.timestep.max_speed,
               "density_error_avg": 0.0, "density_error_max": 0.0, "pressure_iterations": 0,

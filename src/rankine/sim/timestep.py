@@ -56,7 +56,6 @@ class TimeStepper:
         speed = self.max_speed + c
         if speed < 1e-12:
             return self.dt_max
-        dt = min(max(self.factor * CFL_CONSTANT * self.diameter / speed, self.dt_min), self.dt_max)
-        if c > 0:
-            dt = min(dt, self.factor * CFL_CONSTANT * self.diameter / speed)
-        return dt
+        cfl = self.factor * CFL_CONSTANT * self.diameter / speed
+        floor = 0.0 if c > 0 else self.dt_min        # sound is never under-resolved
+        return min(max(cfl, floor), self.dt_max)

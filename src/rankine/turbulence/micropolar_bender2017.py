@@ -22,14 +22,15 @@ import quadrants as qd
 
 from ..kernels.cubic_spline import grad_w, w
 from ..particles.container import FieldSpec
-from .vorticity import AccelerationWork
+from .vorticity import AccelerationWork, work_terms
 
 
 @qd.kernel
 def _kernel_micropolar(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), rho: qd.template(),
                        nbr: qd.template(), cnt: qd.template(), h: qd.f32, dt: qd.f32, nu_t: qd.f32, zeta: qd.f32,
-                       inv_theta: qd.f32, omega: qd.template(), a: qd.template(), a_t: qd.template(),
-                       alpha: qd.template(), curl_v: qd.template()):
+                       inv_theta: qd.f32, omega: qd.template(), a: qd.template(), alpha: qd.template(),
+                       curl_v: qd.template()) -> qd.types.vector(2, qd.f64):
+    work = qd.Vector([qd.f64(0.0), qd.f64(0.0)])
     for i in range(n):
         xi = x[i]
         vi = v[i]
@@ -50,10 +51,11 @@ def _kernel_micropolar(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.temp
             curl_out += m[j] / rho[j] * vij
             smooth += m[j] / rho[j] * (oi - omega[j]) * w(r, h)
         at = nu_t * curl_o
-        a_t[i] = at
+        work += work_terms(m[i], vi, at)
         a[i] += at
         alpha[i] = inv_theta * (nu_t * curl_vi - 2.0 * nu_t * oi) - inv_theta * (zeta / dt) * smooth
         curl_v[i] = curl_out
+    return work
 
 
 @qd.kernel
@@ -80,19 +82,16 @@ class Micropolar:
         fluid.add_field(FieldSpec("omega", dim=3, persistent=True, export="angular_velocity", owner="micropolar",
                                   unit="1/s", doc="micropolar angular velocity"))
         fluid.add_field(FieldSpec("omega_alpha", dim=3, owner="micropolar", unit="1/s^2", doc="angular acceleration"))
-        fluid.add_field(FieldSpec("a_turbulence", dim=3, owner="micropolar", unit="m/s^2",
-                                  doc="the model's share of the acceleration"))
         fluid.add_field(FieldSpec("vorticity", dim=3, export="vorticity", owner="micropolar", unit="1/s",
                                   doc="SPH curl of v"))
 
     def apply(self, sim):
         f, nb = sim.fluid, sim.neighbors
         dt = sim.dt
-        _kernel_micropolar(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, dt, self.nu_t,
-                           self.zeta, self.inv_theta, f["omega"], f["a"], f["a_turbulence"], f["omega_alpha"],
-                           f["vorticity"])
+        work = _kernel_micropolar(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, dt, self.nu_t,
+                                  self.zeta, self.inv_theta, f["omega"], f["a"], f["omega_alpha"], f["vorticity"])
         _kernel_integrate(f.n, dt, f["omega_alpha"], f["omega"])
-        self.work.record(sim, "a_turbulence")
+        self.work.record(work)
 
     def energy(self, dt: float) -> float:
         return self.work.energy(dt)

@@ -45,8 +45,7 @@ import math
 
 import quadrants as qd
 
-from ..particles.container import FieldSpec
-from .vorticity import CUTOFF_BAND, add_velocity, compute_curl, dissipated_vorticity
+from .vorticity import CUTOFF_BAND, VorticityRestoring, add_velocity
 
 ALPHA_OSEEN = 1.25643
 GAIN_BOUND = 2.24          # largest per-step gain / (r_c/d)^2 on a lattice (Gaussian blob, sigma = 2d)
@@ -93,14 +92,13 @@ def _kernel_induced_velocity(n: qd.i32, x: qd.template(), nbr: qd.template(), cn
         du[i] = u
 
 
-class RankineRefinement:
+class RankineRefinement(VorticityRestoring):
     """[P] as a velocity-writing non-pressure stage. ``params``: the scene's "Wang et al. 2020" block."""
 
     name = "rankine"
-    writes = "velocity"
-    vorticity_field = "omega_prev"
 
     def __init__(self, params, spacing: float):
+        super().__init__()
         self.beta = float(params.beta)
         self.nu = float(params.kinematicViscosity)
         self.core = bool(params.core)
@@ -108,33 +106,17 @@ class RankineRefinement:
         self.limit = bool(params.limitCoreRadius)
         self.limit_diffusion = bool(params.limitDiffusion)
         self.spacing = float(spacing)
-        self.initialised = False
-        self.stats = {"turbulence_energy": 0.0, "rankine_core_radius": 0.0}
-
-    def declare(self, fluid):
-        fluid.add_field(FieldSpec("omega_prev", dim=3, persistent=True, export="vorticity", owner="rankine",
-                                  unit="1/s", doc="curl of the refined velocity (R5), carried to the next step"))
-        fluid.add_field(FieldSpec("delta_omega", dim=3, export="delta_omega", owner="rankine", unit="1/s",
-                                  doc="dissipated vorticity omega_ideal - omega_actual (R1)"))
-        fluid.add_field(FieldSpec("delta_u", dim=3, export="delta_u", owner="rankine", unit="m/s",
-                                  doc="Rankine refinement velocity (R3)"))
+        self.stats = {"rankine_core_radius": 0.0}
 
     def core_radius(self, dt: float) -> float:
         rc = core_radius(self.beta, self.nu, dt)
         return min(rc, stable_core_radius(self.spacing)) if self.limit else rc
 
-    def initialise(self, sim):
-        """omega_prev = curl of the current velocity (before the first refinement)."""
-        compute_curl(sim, "v", "omega_prev")
-        self.initialised = True
-
     def diffusion(self, dt: float) -> float:
         """nu used in eq. 2 (limited unless limitDiffusion is false)."""
         return min(self.nu, stable_diffusion(self.spacing, dt)) if self.limit_diffusion else self.nu
 
-    def dissipated(self, sim, dt: float):
-        """R1 into the field delta_omega."""
-        dissipated_vorticity(sim, dt, self.diffusion(dt), self.eq2)
+    ideal_nu = diffusion
 
     def induced_velocity(self, sim, rc: float):
         """R3: delta_u from the field delta_omega with core radius rc."""
@@ -142,20 +124,12 @@ class RankineRefinement:
         _kernel_induced_velocity(f.n, f["x"], nb.ff.nbr, nb.ff.cnt, sim.h, rc, int(self.core), f["delta_omega"],
                                  f["delta_u"])
 
-    def apply(self, sim):
-        if not self.initialised:
-            self.initialise(sim)
-        dt = sim.dt                      # the step just simulated (ALGORITHM.md 4c)
-        self.dissipated(sim, dt)
+    def refine(self, sim, dt: float) -> float:
+        """R2-R4; beta = 0 (r_c = 0) leaves v untouched."""
         rc = self.core_radius(dt)
-        energy = 0.0
-        if rc > 0.0:
-            self.induced_velocity(sim, rc)
-            energy = add_velocity(sim, "delta_u")
-        else:
+        self.stats = {"rankine_core_radius": rc}
+        if rc <= 0.0:
             sim.fluid["delta_u"].fill(0.0)
-        compute_curl(sim, "v", "omega_prev")
-        self.stats = {"turbulence_energy": energy, "rankine_core_radius": rc}
-
-    def energy(self, dt: float) -> float:
-        return self.stats["turbulence_energy"]
+            return 0.0
+        self.induced_velocity(sim, rc)
+        return add_velocity(sim, "delta_u")

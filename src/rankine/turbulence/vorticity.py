@@ -18,6 +18,7 @@ from __future__ import annotations
 import quadrants as qd
 
 from ..kernels.cubic_spline import grad_w
+from ..particles.container import FieldSpec
 
 DIM = 3
 EPS_H2 = 0.01   # Laplacian regulariser 0.01 h^2
@@ -107,28 +108,25 @@ def add_velocity(sim, du: str, scale: float = 1.0) -> float:
     return float(_kernel_add_velocity(f.n, f["v"], f["m"], f[du], scale))
 
 
-@qd.kernel
-def _kernel_power(n: qd.i32, v: qd.template(), m: qd.template(), a: qd.template()) -> qd.types.vector(2, qd.f64):
-    p = qd.f64(0.0)
-    q = qd.f64(0.0)
-    for i in range(n):
-        p += qd.f64(m[i] * v[i].dot(a[i]))
-        q += qd.f64(0.5 * m[i] * a[i].dot(a[i]))
-    return qd.Vector([p, q])
+@qd.func
+def work_terms(m: qd.f32, v, a):
+    """One particle's (m v . a, m |a|^2 / 2) in f64, summed by a force model's kernel (AccelerationWork)."""
+    ad = qd.Vector([qd.f64(a[0]), qd.f64(a[1]), qd.f64(a[2])])
+    vd = qd.Vector([qd.f64(v[0]), qd.f64(v[1]), qd.f64(v[2])])
+    md = qd.f64(m)
+    return qd.Vector([md * vd.dot(ad), 0.5 * md * ad.dot(ad)])
 
 
 class AccelerationWork:
-    """The energy an acceleration field a_t adds when v* = v + dt a is formed: sum m (v . a dt +
-    |a dt|^2 / 2). The step size is chosen after the non-pressure stages, so the model records the two
-    sums at its stage and the energy is evaluated once dt is known."""
+    """The energy an acceleration a_t adds when v* = v + dt a is formed: sum m (v . a dt + |a dt|^2 / 2).
+    The step size is chosen after the non-pressure stages, so a force model's kernel returns the two
+    sums of ``work_terms`` at its stage and the energy is evaluated once dt is known."""
 
     def __init__(self):
         self.p = self.q = 0.0
 
-    def record(self, sim, a: str):
-        f = sim.fluid
-        s = _kernel_power(f.n, f["v"], f["m"], f[a])
-        self.p, self.q = float(s[0]), float(s[1])
+    def record(self, sums):
+        self.p, self.q = float(sums[0]), float(sums[1])
 
     def energy(self, dt: float) -> float:
         return self.p * dt + self.q * dt * dt
@@ -146,3 +144,55 @@ def enstrophy(sim, w: str) -> float:
     """sum_i m_i |omega_i|^2 [kg/s^2] of the fluid field ``w``."""
     f = sim.fluid
     return float(_kernel_enstrophy(f.n, f["m"], f[w])) if f.n else 0.0
+
+
+class VorticityRestoring:
+    """The loop the Rankine refinement and the Liu 2021 refinement share, as a velocity-writing stage:
+    omega_prev starts as the curl of the initial velocity; each step R1 gives delta_omega, the
+    subclass's ``refine(sim, dt)`` turns it into delta_u and adds it to v (returning the kinetic
+    energy added), and R5 stores the curl of the refined velocity in omega_prev.
+    Subclasses set ``name`` and ``nu`` and may override ``ideal_nu(dt)`` and ``declare``."""
+
+    writes = "velocity"
+    vorticity_field = "omega_prev"
+    eq2 = True
+
+    def __init__(self):
+        self.initialised = False
+        self.added = 0.0
+        self.stats: dict = {}
+
+    def declare(self, fluid):
+        fluid.add_field(FieldSpec("omega_prev", dim=3, persistent=True, export="vorticity", owner=self.name,
+                                  unit="1/s", doc="curl of the refined velocity (R5), carried to the next step"))
+        fluid.add_field(FieldSpec("delta_omega", dim=3, export="delta_omega", owner=self.name, unit="1/s",
+                                  doc="dissipated vorticity omega_ideal - omega_actual (R1)"))
+        fluid.add_field(FieldSpec("delta_u", dim=3, export="delta_u", owner=self.name, unit="m/s",
+                                  doc="refinement velocity"))
+
+    def ideal_nu(self, dt: float) -> float:
+        """nu used in eq. 2."""
+        return self.nu
+
+    def initialise(self, sim):
+        """omega_prev = curl of the current velocity (before the first refinement)."""
+        compute_curl(sim, "v", "omega_prev")
+        self.initialised = True
+
+    def dissipated(self, sim, dt: float):
+        """R1 into the field delta_omega."""
+        dissipated_vorticity(sim, dt, self.ideal_nu(dt), self.eq2)
+
+    def refine(self, sim, dt: float) -> float:
+        raise NotImplementedError
+
+    def apply(self, sim):
+        if not self.initialised:
+            self.initialise(sim)
+        dt = sim.dt                      # the step just simulated (ALGORITHM.md 4c)
+        self.dissipated(sim, dt)
+        self.added = self.refine(sim, dt)
+        compute_curl(sim, "v", "omega_prev")
+
+    def energy(self, dt: float) -> float:
+        return self.added

@@ -22,13 +22,14 @@ import quadrants as qd
 
 from ..kernels.cubic_spline import grad_w
 from ..particles.container import FieldSpec
-from .vorticity import AccelerationWork, compute_curl
+from .vorticity import AccelerationWork, compute_curl, work_terms
 
 
 @qd.kernel
 def _kernel_confinement(n: qd.i32, x: qd.template(), m: qd.template(), rho: qd.template(), nbr: qd.template(),
                         cnt: qd.template(), h: qd.f32, eps: qd.f32, sign: qd.f32, omega: qd.template(),
-                        a: qd.template(), a_t: qd.template()):
+                        v: qd.template(), a: qd.template()) -> qd.types.vector(2, qd.f64):
+    work = qd.Vector([qd.f64(0.0), qd.f64(0.0)])
     for i in range(n):
         xi = x[i]
         eta = qd.Vector([0.0, 0.0, 0.0])
@@ -41,8 +42,9 @@ def _kernel_confinement(n: qd.i32, x: qd.template(), m: qd.template(), rho: qd.t
         en = eta.norm()
         if en > 1.0e-12:
             at = eps * (eta / en).cross(sign * omega[i])
-        a_t[i] = at
+        work += work_terms(m[i], v[i], at)
         a[i] += at
+    return work
 
 
 class VorticityConfinement:
@@ -61,15 +63,13 @@ class VorticityConfinement:
     def declare(self, fluid):
         fluid.add_field(FieldSpec("vorticity", dim=3, export="vorticity", owner="vorticity_confinement", unit="1/s",
                                   doc="SPH curl of v"))
-        fluid.add_field(FieldSpec("a_turbulence", dim=3, owner="vorticity_confinement", unit="m/s^2",
-                                  doc="confinement acceleration"))
 
     def apply(self, sim):
         f, nb = sim.fluid, sim.neighbors
         compute_curl(sim, "v", "vorticity")
-        _kernel_confinement(f.n, f["x"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, self.eps, self.sign,
-                            f["vorticity"], f["a"], f["a_turbulence"])
-        self.work.record(sim, "a_turbulence")
+        work = _kernel_confinement(f.n, f["x"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, self.eps, self.sign,
+                            f["vorticity"], f["v"], f["a"])
+        self.work.record(work)
 
     def energy(self, dt: float) -> float:
         return self.work.energy(dt)

@@ -23,7 +23,7 @@ import math
 import quadrants as qd
 
 from ..particles.container import FieldSpec
-from .vorticity import CUTOFF_BAND, add_velocity, compute_curl, dissipated_vorticity
+from .vorticity import CUTOFF_BAND, VorticityRestoring, add_velocity, compute_curl
 
 EPS_R = 0.1   # regulariser 0.1 h in the Biot-Savart denominator
 
@@ -44,39 +44,22 @@ def _kernel_stream(n: qd.i32, x: qd.template(), m: qd.template(), rho: qd.templa
         psi[i] = c * s
 
 
-class VorticityRefinement:
+class VorticityRefinement(VorticityRestoring):
     """[LWB+21] as a velocity-writing stage. ``params``: the "Liu et al. 2021" block."""
 
     name = "vorticity_refinement"
-    writes = "velocity"
-    vorticity_field = "omega_prev"
 
     def __init__(self, params):
+        super().__init__()
         self.coefficient = float(params.vorticity)
         self.nu = float(params.kinematicViscosity)
-        self.initialised = False
-        self.stats = {"turbulence_energy": 0.0}
 
     def declare(self, fluid):
-        fluid.add_field(FieldSpec("omega_prev", dim=3, persistent=True, export="vorticity",
-                                  owner="vorticity_refinement", unit="1/s", doc="curl of the refined velocity"))
-        fluid.add_field(FieldSpec("delta_omega", dim=3, export="delta_omega", owner="vorticity_refinement",
-                                  unit="1/s", doc="dissipated vorticity"))
-        fluid.add_field(FieldSpec("psi", dim=3, owner="vorticity_refinement", unit="m^2/s", doc="stream function"))
-        fluid.add_field(FieldSpec("delta_u", dim=3, export="delta_u", owner="vorticity_refinement", unit="m/s",
-                                  doc="refinement velocity before the coefficient"))
+        super().declare(fluid)
+        fluid.add_field(FieldSpec("psi", dim=3, owner=self.name, unit="m^2/s", doc="stream function"))
 
-    def apply(self, sim):
+    def refine(self, sim, dt: float) -> float:
         f, nb = sim.fluid, sim.neighbors
-        if not self.initialised:
-            compute_curl(sim, "v", "omega_prev")
-            self.initialised = True
-        dissipated_vorticity(sim, sim.dt, self.nu, True)
         _kernel_stream(f.n, f["x"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, f["delta_omega"], f["psi"])
         compute_curl(sim, "psi", "delta_u")                   # dv = curl psi, the same SPH curl as eq. 1
-        energy = add_velocity(sim, "delta_u", self.coefficient)
-        compute_curl(sim, "v", "omega_prev")
-        self.stats = {"turbulence_energy": energy}
-
-    def energy(self, dt: float) -> float:
-        return self.stats["turbulence_energy"]
+        return add_velocity(sim, "delta_u", self.coefficient)
