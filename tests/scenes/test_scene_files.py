@@ -8,6 +8,7 @@ import rankine
 from rankine.scene.load import SceneError, builtin_scenes, load_scene
 
 CI_RADIUS = {"dam_break": 0.04, "hydrostatic_tank": 0.025, "martin_moyce": 0.00476}
+PAPER_SCENES = {"tunnel_hemisphere", "propeller", "stirring"}     # tests/scenes/test_paper_scenes.py
 
 
 def test_splishsplash_scene_runs_unchanged(data_dir):
@@ -26,7 +27,7 @@ def test_splishsplash_scene_runs_unchanged(data_dir):
     assert np.all(x > lo - 1e-3) and np.all(x < hi + 1e-3), "fluid left the box"
 
 
-@pytest.mark.parametrize("name", sorted(builtin_scenes()))
+@pytest.mark.parametrize("name", sorted(set(builtin_scenes()) - PAPER_SCENES))
 def test_builtin_scene_runs_at_ci_scale(name):
     sim = rankine.build(name, {"Configuration.particleRadius": CI_RADIUS[name]})
     for _ in range(30):
@@ -103,7 +104,11 @@ def _with(**changes):
     (_with(Configuration__simulationMethod="sph9"), "unknown simulationMethod 'sph9'"),
     (_with(RigidBodies__0={"geometryFile": "nope.obj", "isWall": True}), "mesh file not found"),
     (_with(Materials=[{"viscosityMethod": 5}]), "viscosityMethod: 'peer2016' is not supported"),
-    (_with(Emitters=[{"type": 0}]), "Emitters: not supported yet"),
+    (_with(AnimationFields=[{"particleField": "velocity"}]), "AnimationFields: not supported"),
+    (_with(Emitters=[{"type": 3}]), "Emitters.0.type"),
+    (_with(RigidBodies=[{"shape": "hemisphere", "animation": {"phases": [{"type": "circle"}]}}]), "circleCenter"),
+    (_with(RigidBodies=[{"shape": "sphere", "animation": {"phases": [{"velocity": [1, 0, 0]}, {}]}}]),
+     "only the last phase may leave out its duration"),
     (_with(FluidBlocks=[]), "the scene has no fluid"),
     (_with(FluidBlocks__0__end=[-1, 0.4, 0.4]), "FluidBlocks.0"),
 ])

@@ -4,8 +4,10 @@
 coupling for incompressible SPH", ACM TOG 31(4), 2012.
 
 Wall surfaces are sampled with particles about r apart. Each sample b gets the volume
-V_b = 1 / sum_k W(x_b - x_k) over the boundary samples k (self included) [AIA+12 eq. 4, with
-psi_b = rho0 V_b], which corrects for uneven sampling. Fluid particles see a sample as a particle
+V_b = 1 / sum_k W(x_b - x_k) over the boundary samples k (self included) of its group [AIA+12 eq. 4,
+with psi_b = rho0 V_b], which corrects for uneven sampling. The static bodies form one group (walls
+built from several pieces meet without double density at their seams); each animated body is a group
+of its own, so its volumes, computed once at rest, stay right wherever it moves. Fluid particles see a sample as a particle
 of mass rho0 V_b that mirrors their own pressure (p_b/rho_b^2 = p_i/rho_i^2, counted once) and
 moves with the body's velocity v_b. The pair sums live in the solvers' kernels; this module owns
 the samples, their volumes and their search grid.
@@ -21,26 +23,32 @@ from ..particles.container import FieldSpec, ParticleSet
 
 
 @qd.kernel
-def _kernel_volume(n: qd.i32, xb: qd.template(), nbr: qd.template(), cnt: qd.template(), h: qd.f32,
-                   vol: qd.template()):
-    # [AIA+12] eq. 4: V_b = 1 / sum_k W_bk over boundary samples (self term included)
+def _kernel_volume(n: qd.i32, xb: qd.template(), group: qd.template(), nbr: qd.template(), cnt: qd.template(),
+                   h: qd.f32, vol: qd.template()):
+    # [AIA+12] eq. 4: V_b = 1 / sum_k W_bk over boundary samples of the same group (self term included)
     for b in range(n):
         s = w(0.0, h)
         for k in range(cnt[b]):
-            s += w((xb[b] - xb[nbr[b, k]]).norm(), h)
+            j = nbr[b, k]
+            if group[j] == group[b]:
+                s += w((xb[b] - xb[j]).norm(), h)
         vol[b] = 1.0 / s
 
 
 class Boundary:
-    """All boundary samples of a scene (static walls), their volumes and their grid."""
+    """All boundary samples of a scene, their volumes and their grid."""
 
-    def __init__(self, points: np.ndarray, body: np.ndarray, h: float, lo, hi):
+    def __init__(self, points: np.ndarray, body: np.ndarray, h: float, lo, hi, group: np.ndarray | None = None):
         n = len(points)
         self.set = ParticleSet(max(n, 1))
         for spec in (FieldSpec("x", dim=3, persistent=True, export="position", owner="boundary", unit="m"),
                      FieldSpec("v", dim=3, persistent=True, export="velocity", owner="boundary", unit="m/s"),
                      FieldSpec("volume", persistent=True, export="volume", owner="boundary", unit="m^3"),
-                     FieldSpec("body", dtype="i32", persistent=True, export="body", owner="boundary")):
+                     FieldSpec("body", dtype="i32", persistent=True, export="body", owner="boundary"),
+                     FieldSpec("group", dtype="i32", persistent=True, owner="boundary",
+                               doc="volume group: 0 static, k+1 the animated body k"),
+                     FieldSpec("x0", dim=3, persistent=True, owner="boundary", unit="m",
+                               doc="rest position (animated bodies)")):
             self.set.add_field(spec)
         self.set.resize(n)
         self.h = float(h)
@@ -48,6 +56,7 @@ class Boundary:
         if n:
             self.set.set_numpy("x", points.astype(np.float32))
             self.set.set_numpy("body", body.astype(np.int32))
+            self.set.set_numpy("group", np.zeros(n, np.int32) if group is None else group.astype(np.int32))
             self.update()
 
     @property
@@ -55,11 +64,11 @@ class Boundary:
         return self.set.n
 
     def update(self):
-        """Rebuild the grid and the volumes (after boundary samples moved)."""
+        """Rebuild the grid and the volumes."""
         if self.n == 0:
             return
         x = self.set["x"]
         self.grid.build(self.n, x)
         among = NeighborList(self.n, 64)          # boundary-boundary pairs, only needed here
         among.build(self.n, x, x, self.grid, same=True)
-        _kernel_volume(self.n, x, among.nbr, among.cnt, self.h, self.set["volume"])
+        _kernel_volume(self.n, x, self.set["group"], among.nbr, among.cnt, self.h, self.set["volume"])

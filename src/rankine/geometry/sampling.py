@@ -34,24 +34,106 @@ def lattice_box(lo, hi, spacing: float) -> np.ndarray:
     return np.stack([a.ravel() for a in g], axis=1)
 
 
-def sample_surface(vertices: np.ndarray, faces: np.ndarray, spacing: float) -> np.ndarray:
-    """Points on a triangle mesh's surface at about ``spacing`` apart.
+# Poisson-disk minimum distance as a fraction of the spacing: point-cloud-utils' maximal Poisson
+# sampling at radius rho puts 0.65 / rho^2 points per unit area (measured on a sphere), so 0.8 gives
+# about the square lattice's 1 / spacing^2; the Akinci volumes correct what remains.
+POISSON_RADIUS = 0.8
+# a planar facet narrower than this many spacings is sampled as part of the curved remainder
+LATTICE_MIN_WIDTH = 4.0
+POISSON_SEED = 1        # fixed: the same scene gives the same samples (point-cloud-utils' 0 means "the clock")
 
-    Coplanar, edge-connected triangles are grouped into planar facets; each facet gets a square
-    lattice whose step divides the facet's extent exactly, so rectangular faces are sampled
-    edge to edge (corners included) with no gaps. Points closer than half a spacing (shared
-    edges between facets) are merged.
+
+def sample_surface(vertices: np.ndarray, faces: np.ndarray, spacing: float, mode: str = "auto") -> np.ndarray:
+    """Points on a triangle mesh's surface at about ``spacing`` apart (open meshes too).
+
+    Coplanar, edge-connected triangles are grouped into planar facets; each facet at least
+    LATTICE_MIN_WIDTH spacings wide gets a square lattice whose step divides the facet's extent
+    exactly, so rectangular faces are sampled edge to edge (corners included) with no gaps. The
+    rest (curved parts, thin strips) gets Poisson-disk samples (point-cloud-utils) at
+    POISSON_RADIUS * spacing ('auto'); mode 'lattice' or 'poisson' samples everything one way.
+    Points closer than half a spacing (shared edges between facets) are merged. When the mesh is
+    made of several closed parts that overlap, samples buried inside another part are dropped.
     """
     import trimesh
     from scipy.spatial import cKDTree
 
     mesh = trimesh.Trimesh(vertices=vertices, faces=faces, process=True)
+    pts, rest = _lattice_facets(mesh, spacing, mode)
+    if len(rest):
+        pts.append(_poisson(mesh.vertices, mesh.faces[rest], POISSON_RADIUS * spacing))
+    pts = np.concatenate(pts) if pts else np.zeros((0, 3))
+    if len(pts) == 0:
+        return pts
+    tree = cKDTree(pts)
+    pairs = tree.query_pairs(0.5 * spacing, output_type="ndarray")
+    drop = np.zeros(len(pts), dtype=bool)
+    if len(pairs):
+        # keep the lower index of each close pair (greedy, in index order)
+        for a, b in pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]:
+            if not drop[a]:
+                drop[b] = True
+    pts = pts[~drop]
+    return _drop_buried(mesh, pts, spacing)
+
+
+def _poisson(vertices, faces, radius: float) -> np.ndarray:
+    import point_cloud_utils as pcu
+
+    v = np.ascontiguousarray(vertices, dtype=np.float64)
+    f = np.ascontiguousarray(faces, dtype=np.int32)
+    fi, bc = pcu.sample_mesh_poisson_disk(v, f, num_samples=-1, radius=float(radius),
+                                          random_seed=POISSON_SEED)
+    if len(fi) == 0:
+        return np.zeros((0, 3))
+    return pcu.interpolate_barycentric_coords(f, fi, bc, v)
+
+
+def _drop_buried(mesh, pts: np.ndarray, spacing: float) -> np.ndarray:
+    """Drop samples lying more than a quarter spacing inside another closed part of the mesh."""
+    parts = mesh.split(only_watertight=False)
+    closed = [p for p in parts if p.is_watertight]
+    if len(parts) < 2 or len(closed) < 1:
+        return pts
+    import point_cloud_utils as pcu
+
+    keep = np.ones(len(pts), dtype=bool)
+    for part in closed:
+        sd, _, _ = pcu.signed_distance_to_mesh(np.ascontiguousarray(pts, dtype=np.float64),
+                                               np.ascontiguousarray(part.vertices, dtype=np.float64),
+                                               np.ascontiguousarray(part.faces, dtype=np.int32))
+        keep &= ~(sd < -0.25 * spacing)
+    return pts[keep]
+
+
+def inside_mesh(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Signed distance of points to a closed mesh (negative inside)."""
+    import point_cloud_utils as pcu
+
+    sd, _, _ = pcu.signed_distance_to_mesh(np.ascontiguousarray(points, dtype=np.float64),
+                                           np.ascontiguousarray(vertices, dtype=np.float64),
+                                           np.ascontiguousarray(faces, dtype=np.int32))
+    return sd
+
+
+def lattice_in_mesh(vertices: np.ndarray, faces: np.ndarray, spacing: float, invert: bool = False) -> np.ndarray:
+    """The lattice sites of spacing ``spacing`` inside a closed mesh (outside it, within its bounding
+    box, when ``invert``); the lattice is aligned with the mesh's bounding box like lattice_box."""
+    lo, hi = np.min(vertices, axis=0), np.max(vertices, axis=0)
+    x = lattice_box(lo, hi, spacing)
+    sd = inside_mesh(x, vertices, faces)
+    return x[sd > 0] if invert else x[sd < 0]
+
+
+def _lattice_facets(mesh, spacing: float, mode: str):
+    """Lattice samples of the wide planar facets, and the faces left for Poisson sampling."""
+    if mode == "poisson":
+        return [], np.arange(len(mesh.faces))
     groups = [list(f) for f in mesh.facets]
     grouped = np.zeros(len(mesh.faces), dtype=bool)
     for g in groups:
         grouped[g] = True
     groups += [[k] for k in np.nonzero(~grouped)[0]]
-    pts = []
+    pts, rest = [], []
     for g in groups:
         tri = mesh.triangles[g]                       # (t, 3, 3)
         nrm = mesh.face_normals[g[0]]
@@ -68,6 +150,9 @@ def sample_surface(vertices: np.ndarray, faces: np.ndarray, spacing: float) -> n
         lo = uv.reshape(-1, 2).min(axis=0)
         hi = uv.reshape(-1, 2).max(axis=0)
         ext = hi - lo
+        if mode == "auto" and ext.min() < LATTICE_MIN_WIDTH * spacing:
+            rest.extend(g)
+            continue
         n = np.maximum(np.ceil(ext / spacing - 1e-6).astype(np.int64), 1)
         step = np.where(ext > 0, ext / n, spacing)
         gu = lo[0] + step[0] * np.arange(n[0] + 1)
@@ -87,15 +172,4 @@ def sample_surface(vertices: np.ndarray, faces: np.ndarray, spacing: float) -> n
             inside |= (l1 >= -edge) & (l2 >= -edge) & (l3 >= -edge)
         Q = P[inside]
         pts.append(o + Q[:, :1] * u + Q[:, 1:2] * v)
-    pts = np.concatenate(pts) if pts else np.zeros((0, 3))
-    if len(pts) == 0:
-        return pts
-    tree = cKDTree(pts)
-    pairs = tree.query_pairs(0.5 * spacing, output_type="ndarray")
-    drop = np.zeros(len(pts), dtype=bool)
-    if len(pairs):
-        # keep the lower index of each close pair (greedy, in index order)
-        for a, b in pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]:
-            if not drop[a]:
-                drop[b] = True
-    return pts[~drop]
+    return pts, np.asarray(rest, dtype=np.int64)

@@ -4,6 +4,7 @@ OUT/scene.json                 the resolved scene, every default filled in
 OUT/stats.csv                  one row per step (columns: Simulation.stats_columns())
 OUT/frames/particles_NNNNN.vtu frame k = the state at the first step end with t >= k / dataExportFPS
                                (frame 0 = the initial state); .bgeo / .ply beside it when enabled
+OUT/frames/bodies_NNNNN.vtu    the body meshes posed at frame k's time (only with animated bodies)
 OUT/boundary.vtu               the wall/obstacle meshes as placed (triangles)
 OUT/boundary_particles.vtu     the Akinci boundary samples with their volumes
 """
@@ -49,6 +50,8 @@ class FrameWriter:
             write_bgeo(stem.with_suffix(".bgeo"), x, sub)
         if self.ply:
             write_ply(stem.with_suffix(".ply"), x, sub)
+        if sim.bodies:
+            write_meshes_vtu(self.dir / f"bodies_{k:05d}.vtu", sim.bodies.posed_meshes(sim.t))
         self.next_frame += 1
 
     def on_start(self, sim):

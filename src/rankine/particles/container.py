@@ -24,6 +24,7 @@ class FieldSpec:
     owner: str = "core"
     doc: str = ""
     unit: str = ""
+    initial: float = 0.0        # value of a persistent field for particles added later (emitters)
 
 
 _DT = {"f32": qd.f32, "i32": qd.i32}
@@ -40,6 +41,31 @@ def _kernel_gather(n: qd.i32, src: qd.template(), dst: qd.template(), perm: qd.t
 def _kernel_copy(n: qd.i32, src: qd.template(), dst: qd.template()):
     for k in range(n):
         dst[k] = src[k]
+
+
+@qd.kernel
+def _kernel_put_vector(start: qd.i32, src: qd.types.ndarray(), dst: qd.template()):
+    for k in range(src.shape[0]):
+        for c in qd.static(range(3)):
+            dst[start + k][c] = src[k, c]
+
+
+@qd.kernel
+def _kernel_put_scalar(start: qd.i32, src: qd.types.ndarray(), dst: qd.template()):
+    for k in range(src.shape[0]):
+        dst[start + k] = src[k]
+
+
+@qd.kernel
+def _kernel_keep_order(n: qd.i32, keep: qd.template(), perm: qd.template()) -> qd.i32:
+    """perm[0..m) = indices i < n with keep[i] != 0, in order; returns m (serial: order is kept)."""
+    m = 0
+    qd.loop_config(serialize=True)
+    for i in range(n):
+        if keep[i] != 0:
+            perm[m] = i
+            m += 1
+    return m
 
 
 def _alloc(spec: FieldSpec, capacity: int):
@@ -106,6 +132,43 @@ class ParticleSet:
             for name, arr in keep.items():
                 self.set_numpy(name, arr)
         self.n = int(n)
+
+    def append(self, values: dict[str, np.ndarray]) -> tuple[int, int]:
+        """Add particles at the end: ``values`` gives some persistent fields (all the same length);
+        every other persistent field gets its spec's ``initial`` value. Returns (first index, count)."""
+        count = len(next(iter(values.values())))
+        start = self.n
+        self.resize(start + count)
+        for name, spec in self.specs.items():
+            if not spec.persistent:
+                continue
+            a = values.get(name)
+            if a is None:
+                a = np.full((count, spec.dim) if spec.dim > 1 else count, spec.initial, _NP[spec.dtype])
+            a = np.ascontiguousarray(a, dtype=_NP[spec.dtype])
+            if spec.dim == 1:
+                _kernel_put_scalar(start, a, self.fields[name])
+            elif spec.dim == 3:
+                _kernel_put_vector(start, a.reshape(count, 3), self.fields[name])
+            else:
+                full = self.fields[name].to_numpy()
+                full[start:start + count] = a.reshape(full[start:start + count].shape)
+                self.fields[name].from_numpy(full)
+        return start, count
+
+    def compact(self, keep) -> int:
+        """Drop the particles whose i32 field ``keep`` is 0, keeping the others' order; returns how
+        many were dropped. Every persistent field moves together."""
+        key = ("compact-order",)          # not a (dtype, dim) key: permute() uses those as its buffers
+        if key not in self._scratch:
+            self._scratch[key] = _alloc(FieldSpec("perm", dtype="i32"), self.capacity)
+        perm = self._scratch[key]
+        kept = int(_kernel_keep_order(self.n, keep, perm))
+        dropped = self.n - kept
+        if dropped:
+            self.n = kept
+            self.permute(perm)
+        return dropped
 
     def state(self) -> dict[str, np.ndarray]:
         """Every persistent field (for checkpoints and tests)."""

@@ -7,8 +7,9 @@ from .. import registry
 from ..forces.gravity import Gravity
 from ..forces.viscosity_standard import StandardViscosity
 from ..forces.xsph import XSPH
-from ..geometry.mesh import GeometryError, box_mesh, load_mesh, offset_surface, place
-from ..geometry.sampling import lattice_box, sample_surface
+from ..geometry import shapes
+from ..geometry.mesh import GeometryError, load_mesh, offset_surface, place
+from ..geometry.sampling import inside_mesh, lattice_box, lattice_in_mesh, rotation_matrix, sample_surface
 from .. import pressure  # noqa: F401  (registers the pressure solvers)
 from .load import LoadedScene, SceneError, load_scene
 
@@ -21,48 +22,162 @@ MAX_PARTICLES = 50_000_000
 WALL_OFFSET_RADII = 1.2
 
 
-def fluid_particles(scene, r: float):
+def _check_count(est: float, r: float, where: str):
+    if est > MAX_PARTICLES:
+        raise SceneError(f"{where}: {est:,.0f} particles at particleRadius {r} m is more than "
+                         f"this machine can hold ({MAX_PARTICLES:,}); enlarge particleRadius")
+
+
+def _spin(x, v0, w, centre):
+    return np.asarray(v0, float) + np.cross(np.asarray(w, float), x - centre)
+
+
+def fluid_particles(loaded: LoadedScene, r: float):
+    """The lattice of every FluidBlock and the inside of every FluidModel mesh, with velocities."""
+    scene = loaded.scene
     xs, vs = [], []
     for i, b in enumerate(scene.FluidBlocks):
         s, t = np.asarray(b.scale, float), np.asarray(b.translation, float)
         lo, hi = np.asarray(b.start, float) * s + t, np.asarray(b.end, float) * s + t
-        est = np.prod(np.maximum(np.floor((hi - lo) / (2 * r)), 1))
-        if est > MAX_PARTICLES:
-            raise SceneError(f"FluidBlocks.{i}: {est:,.0f} particles at particleRadius {r} m is more than "
-                             f"this machine can hold ({MAX_PARTICLES:,}); enlarge particleRadius")
+        _check_count(np.prod(np.maximum(np.floor((hi - lo) / (2 * r)), 1)), r, f"FluidBlocks.{i}")
         x = lattice_box(lo, hi, 2 * r)
-        c = 0.5 * (lo + hi)
-        v = np.asarray(b.initialVelocity, float) + np.cross(np.asarray(b.initialAngularVelocity, float), x - c)
         xs.append(x)
-        vs.append(v)
+        vs.append(_spin(x, b.initialVelocity, b.initialAngularVelocity, 0.5 * (lo + hi)))
+    for i, fm in enumerate(scene.FluidModels):
+        where = f"{loaded.source}: FluidModels.{i}.particleFile"
+        try:
+            v, f = load_mesh(loaded.base_dir / fm.particleFile, where)
+        except GeometryError as exc:
+            raise SceneError(str(exc)) from None
+        v = place(v, fm.translation, fm.scale, fm.rotationAxis, fm.rotationAngle)
+        if not _watertight(v, f):
+            raise SceneError(f"{where}: the mesh {fm.particleFile} is not closed (watertight), so its inside "
+                             "is undefined; close it or use a FluidBlock")
+        _check_count(np.prod((v.max(axis=0) - v.min(axis=0)) / (2 * r)), r, f"FluidModels.{i}")
+        x = lattice_in_mesh(v, f, 2 * r, invert=fm.invert)
+        if len(x) == 0:
+            raise SceneError(f"{where}: no lattice site of spacing 2r = {2 * r:g} m lies inside the mesh; "
+                             "it is smaller than a particle (check scale and particleRadius)")
+        xs.append(x)
+        vs.append(_spin(x, fm.initialVelocity, fm.initialAngularVelocity, x.mean(axis=0)))
+    if not xs:
+        return np.zeros((0, 3)), np.zeros((0, 3))
     return np.concatenate(xs), np.concatenate(vs)
 
 
+def _watertight(v, f) -> bool:
+    import trimesh
+    return bool(trimesh.Trimesh(vertices=v, faces=f, process=True).is_watertight)
+
+
+def body_mesh(loaded: LoadedScene, i: int, rb):
+    """Body i's triangles as placed in the scene."""
+    try:
+        if rb.shape is not None:
+            try:
+                v, f = shapes.make(rb.shape, rb.shapeParameters)
+            except (TypeError, ValueError) as exc:
+                raise SceneError(f"{loaded.source}: RigidBodies.{i}.{exc}") from None
+        else:
+            v, f = load_mesh(loaded.base_dir / rb.geometryFile, f"RigidBodies.{i}.geometryFile")
+    except GeometryError as exc:
+        raise SceneError(f"{loaded.source}: {exc}") from None
+    v = place(v, rb.translation, rb.scale, rb.rotationAxis, rb.rotationAngle)
+    if np.linalg.det(np.diag(rb.scale)) < 0:
+        f = f[:, ::-1]                   # a mirroring scale flips the winding
+    return v, f
+
+
 def boundary_geometry(loaded: LoadedScene, r: float):
-    pts, body, meshes = [], [], []
+    """Samples of every body (contiguous per body), their body index and volume group, the meshes."""
+    pts, body, group, meshes = [], [], [], []
     for i, rb in enumerate(loaded.scene.RigidBodies):
-        where = f"RigidBodies.{i}.geometryFile"
-        try:
-            if rb.shape == "box":
-                v, f = box_mesh([-0.5] * 3, [0.5] * 3)
-            else:
-                v, f = load_mesh(loaded.base_dir / rb.geometryFile, where)
-        except GeometryError as exc:
-            raise SceneError(f"{loaded.source}: {exc}") from None
-        v = place(v, rb.translation, rb.scale, rb.rotationAxis, rb.rotationAngle)
-        if np.linalg.det(np.diag(rb.scale)) < 0:
-            f = f[:, ::-1]                   # a mirroring scale flips the winding
+        v, f = body_mesh(loaded, i, rb)
         offset = rb.boundaryOffset if rb.boundaryOffset is not None else (
             WALL_OFFSET_RADII * r if (rb.isWall or rb.mapInvert) else 0.0)
         # walls hold fluid inside (solid outside: move out); obstacles hold it outside (move in)
         vs = offset_surface(v, f, offset if (rb.isWall or rb.mapInvert) else -offset)
-        p = sample_surface(vs, f, rb.samplingSpacing or r)
+        p = sample_surface(vs, f, rb.samplingSpacing or r, rb.sampling)
         pts.append(p)
         body.append(np.full(len(p), i))
+        group.append(np.full(len(p), i + 1 if rb.animated else 0))
         meshes.append((v, f))
     if not pts:
-        return np.zeros((0, 3)), np.zeros(0, int), meshes
-    return np.concatenate(pts), np.concatenate(body), meshes
+        return np.zeros((0, 3)), np.zeros(0, int), np.zeros(0, int), meshes
+    return np.concatenate(pts), np.concatenate(body), np.concatenate(group), meshes
+
+
+def remove_fluid_in_bodies(loaded: LoadedScene, x, v, bx, meshes, r: float):
+    """Drop fluid inside a closed obstacle or closer than one particle diameter to a boundary sample
+    (walls hold fluid 2.2 r from their samples, so fluid filling a container is kept)."""
+    from scipy.spatial import cKDTree
+
+    keep = np.ones(len(x), dtype=bool)
+    if len(bx):
+        d, _ = cKDTree(bx).query(x, distance_upper_bound=2 * r)
+        keep &= ~(d < 2 * r)
+    for i, rb in enumerate(loaded.scene.RigidBodies):
+        vm, fm = meshes[i]
+        if rb.isWall or rb.mapInvert or not _watertight(vm, fm):
+            continue
+        lo, hi = vm.min(axis=0), vm.max(axis=0)
+        near = np.all((x >= lo - r) & (x <= hi + r), axis=1) & keep
+        if near.any():
+            keep[np.nonzero(near)[0][inside_mesh(x[near], vm, fm) < 0]] = False
+    return x[keep], v[keep], int((~keep).sum())
+
+
+def bodies_and_sources(loaded: LoadedScene, boundary, body_of, meshes, domain, n_fluid: int, material):
+    """The kinematic bodies (animated RigidBodies) and the emitters and sinks of a scene."""
+    from ..boundary.rigid import KinematicBodies, Motion, MotionError
+    from ..emit.sources import Emitter, Sources
+
+    scene, cfg = loaded.scene, loaded.scene.Configuration
+    moving = []
+    for i, rb in enumerate(scene.RigidBodies):
+        if not rb.animated:
+            continue
+        idx = np.nonzero(body_of == i)[0]
+        if len(idx) == 0:
+            continue
+        motion = Motion(rb.animation, rb.translation, f"RigidBodies.{i}.animation")
+        try:
+            motion.pose(0.0)
+            for ph_start in motion.starts:
+                motion.pose(ph_start)
+        except MotionError as exc:
+            raise SceneError(f"{loaded.source}: {exc}") from None
+        moving.append((i, int(idx[0]), len(idx), motion))
+    bodies = KinematicBodies(boundary, moving, meshes)
+    bodies.move(0.0)
+    h = 4.0 * cfg.particleRadius
+    emitters = []
+    for i, e in enumerate(scene.Emitters):
+        try:
+            emitters.append(Emitter(e, cfg.particleRadius, h, f"Emitters.{i}"))
+        except ValueError as exc:
+            raise SceneError(f"{loaded.source}: {exc}") from None
+    reuse = (material.emitterBoxMin, material.emitterBoxMax) if material.emitterReuseParticles else None
+    capacity = n_fluid + (material.maxEmitterParticles if emitters else 0)
+    sources = Sources(emitters, scene.Sinks, reuse, domain, capacity)
+    return bodies, sources
+
+
+def default_domain(x, bx, r: float, gravity):
+    """Bounds of the fluid and the walls plus 8 r, and half the height again against gravity
+    (room for splashes; particles leaving the domain are removed and counted)."""
+    allp = np.concatenate([x, bx]) if len(bx) else x
+    margin = 8 * r
+    lo, hi = allp.min(axis=0) - margin, allp.max(axis=0) + margin
+    g = np.asarray(gravity, float)
+    if np.linalg.norm(g) > 0:
+        k = int(np.argmax(np.abs(g)))
+        room = 0.5 * (hi[k] - lo[k])
+        if g[k] < 0:
+            hi[k] += room
+        else:
+            lo[k] -= room
+    return lo, hi
 
 
 def turbulence_model(material, spacing: float):
@@ -109,17 +224,26 @@ def build(loaded: LoadedScene | dict | str, overrides=None):
     scene = loaded.scene
     cfg = scene.Configuration
     r = cfg.particleRadius
-    material = scene.material(scene.FluidBlocks[0].id)
-    x, v = fluid_particles(scene, r)
-    bx, bbody, meshes = boundary_geometry(loaded, r)
+    material = scene.material(scene.fluid_id())
+    x, v = fluid_particles(loaded, r)
+    bx, bbody, bgroup, meshes = boundary_geometry(loaded, r)
+    x, v, dropped = remove_fluid_in_bodies(loaded, x, v, bx, meshes, r)
+    if dropped:
+        loaded.warnings.append(f"{dropped} fluid particles inside a body or closer than 2r to its boundary "
+                               "samples were not generated")
+    if len(x) == 0 and not scene.Emitters:
+        raise SceneError(f"{loaded.source}: no fluid particle is left outside the bodies")
     if cfg.domain is not None:
         lo, hi = np.asarray(cfg.domain[0], float), np.asarray(cfg.domain[1], float)
     else:
-        allp = np.concatenate([x, bx]) if len(bx) else x
-        margin = 8 * r
-        lo, hi = allp.min(axis=0) - margin, allp.max(axis=0) + margin
+        extra = [np.asarray(e.translation, float)[None] for e in scene.Emitters]
+        lo, hi = default_domain(np.concatenate([x, *extra]), bx, r, cfg.gravitation)
     solver_cls = registry.get("pressure", cfg.simulationMethod)
     solver = solver_cls(getattr(cfg, solver_cls.block))
-    return Simulation(x=x, v=v, particle_radius=r, rho0=material.density0, gravity=cfg.gravitation,
-                      boundary_points=bx, boundary_body=bbody, solver=solver, stages=stages_for(scene, material),
-                      config=cfg, domain=(lo, hi), meshes=meshes, sort_interval=cfg.sortInterval, scene=loaded)
+    reserve = material.maxEmitterParticles if scene.Emitters else 0
+    sim = Simulation(x=x, v=v, particle_radius=r, rho0=material.density0, gravity=cfg.gravitation,
+                     boundary_points=bx, boundary_body=bbody, boundary_group=bgroup, solver=solver,
+                     stages=stages_for(scene, material), config=cfg, domain=(lo, hi), meshes=meshes,
+                     sort_interval=cfg.sortInterval, scene=loaded, capacity=len(x) + reserve)
+    sim.bodies, sim.sources = bodies_and_sources(loaded, sim.boundary, bbody, meshes, (lo, hi), len(x), material)
+    return sim

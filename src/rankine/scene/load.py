@@ -27,14 +27,15 @@ KNOWN_IGNORED = {
                       "enableZSort", "enableRigidBodyExport", "enableRigidBodyVTKExport", "enableStateExport",
                       "stateExportFPS", "renderWalls", "cameraPosition", "cameraLookat", "pause", "pauseAt",
                       "enableAsyncExport", "enableObjectSplitting", "sim2D"},
-    "Materials": {"colorMapType", "colorField", "renderMinValue", "renderMaxValue", "maxEmitterParticles",
-                  "emitterReuseParticles", "emitterBoxMin", "emitterBoxMax", "surfaceTensionMethod",
+    "Materials": {"colorMapType", "colorField", "renderMinValue", "renderMaxValue", "surfaceTensionMethod",
                   "elasticityMethod", "dragMethod", "Standard viscosity", "vorticity", "viscosityOmega",
                   "inertiaInverse", "kinematicViscosity", "kinetmaticViscosity"},
     "RigidBodies": {"color", "mapThickness", "mapResolution", "samplingMode", "friction", "restitution",
                     "density", "id", "invertSDF", "isStatic"},
     "FluidBlocks": {"visMesh", "mode"},
-    "": {"Simulation", "cameraPosition", "cameraLookat", "description"},
+    "FluidModels": {"visMesh", "mode", "resolutionSDF", "denseMode"},
+    "Emitters": {"useBoundary"},
+    "": {"Simulation", "cameraPosition", "cameraLookat", "description", "variants"},
 }
 # flat solver keys that SPlisHSPlasH puts straight into Configuration
 
@@ -210,7 +211,7 @@ def _unknown_keys(model, path: str, section: str, out: list[str]):
 
     ignored = KNOWN_IGNORED.get(section, set())
     for k in getattr(model, "model_extra", None) or {}:
-        if k not in ignored:
+        if k not in ignored and k != "comment":          # "comment": free text anywhere
             out.append(f"unknown key {path + '.' if path else ''}{k} (ignored)")
     for name in type(model).model_fields:
         val = getattr(model, name)
@@ -235,7 +236,7 @@ def _unsupported(scene: Scene, source: str, warnings: list[str]):
     if (cfg.model_extra or {}).get("sim2D"):
         raise SceneError(f"{source}: Configuration.sim2D: 2-D simulation is not supported")
     if cfg.simulationMethod == "wcsph" and cfg.cflMethod == 0 and scene.FluidBlocks:
-        c = sound_speed(cfg.WCSPH.stiffness, cfg.WCSPH.exponent, scene.material(scene.FluidBlocks[0].id).density0)
+        c = sound_speed(cfg.WCSPH.stiffness, cfg.WCSPH.exponent, scene.material(scene.fluid_id()).density0)
         limit = 0.4 * 2 * cfg.particleRadius / c
         if cfg.timeStepSize > limit:
             warnings.append(f"Configuration.timeStepSize {cfg.timeStepSize:g} s is above WCSPH's acoustic limit "
@@ -243,9 +244,11 @@ def _unsupported(scene: Scene, source: str, warnings: list[str]):
                             "(use cflMethod 1, which accounts for c)")
     if cfg.cflMethod == 2:
         warnings.append("Configuration.cflMethod 2: the iteration-count part is not implemented; plain CFL (1) is used")
-    for name in ("FluidModels", "Emitters", "AnimationFields", "TargetVelocityMotorHingeJoints"):
-        if getattr(scene, name):
-            raise SceneError(f"{source}: {name}: not supported yet in this version of rankine")
+    if scene.AnimationFields:
+        raise SceneError(f"{source}: AnimationFields: not supported (use Emitters, or an animated RigidBody)")
+    if scene.TargetVelocityMotorHingeJoints:
+        raise SceneError(f"{source}: TargetVelocityMotorHingeJoints: motors drive dynamic bodies, which are not "
+                         "supported; give the body an 'animation' with a 'twist' phase at the motor's speed instead")
     for i, m in enumerate(scene.Materials):
         if m.viscosityMethod not in ("none", "standard", "xsph"):
             raise SceneError(f"{source}: Materials.{i}.viscosityMethod: {m.viscosityMethod!r} is not supported; "
@@ -255,20 +258,21 @@ def _unsupported(scene: Scene, source: str, warnings: list[str]):
         for k in ("surfaceTensionMethod", "elasticityMethod", "dragMethod"):
             if (m.model_extra or {}).get(k, 0) not in (0, None, "none"):
                 raise SceneError(f"{source}: Materials.{i}.{k}: not supported")
-    ids = {b.id for b in scene.FluidBlocks}
+    ids = {b.id for b in [*scene.FluidBlocks, *scene.FluidModels, *scene.Emitters]}
     if len(ids) > 1:
-        raise SceneError(f"{source}: FluidBlocks: several fluid phases ({', '.join(sorted(ids))}) are not supported; "
-                         "give every block the same id")
+        raise SceneError(f"{source}: FluidBlocks/FluidModels/Emitters: several fluid phases ({', '.join(sorted(ids))}) "
+                         "are not supported; give every block the same id")
     for i, b in enumerate(scene.FluidBlocks):
         if b.denseMode != 0:
             warnings.append(f"FluidBlocks.{i}.denseMode {b.denseMode} is sampled as the regular lattice (0)")
     for i, rb in enumerate(scene.RigidBodies):
         if rb.isDynamic:
             raise SceneError(f"{source}: RigidBodies.{i}.isDynamic: dynamic (two-way coupled) rigid bodies are not supported")
-        if rb.isAnimated:
-            raise SceneError(f"{source}: RigidBodies.{i}.isAnimated: animated bodies are not supported yet")
-    if not scene.FluidBlocks:
-        raise SceneError(f"{source}: FluidBlocks: the scene has no fluid")
+        if rb.isAnimated and rb.animation is None:
+            warnings.append(f"RigidBodies.{i}.isAnimated: no 'animation' block; SPlisHSPlasH moves such bodies from a "
+                            "script, which rankine does not run, so the body stays where it is (add an 'animation')")
+    if not (scene.FluidBlocks or scene.FluidModels or scene.Emitters):
+        raise SceneError(f"{source}: the scene has no fluid (no FluidBlocks, FluidModels or Emitters)")
 
 
 def _rankine_stability(scene: Scene, m, i: int, warnings: list[str]):

@@ -172,6 +172,10 @@ class Material(_Block):
     confinement: ConfinementParams = Field(default_factory=ConfinementParams, alias="Vorticity confinement")
     refinement: RefinementParams = Field(default_factory=RefinementParams, alias="Liu et al. 2021")
     rankine: RankineParams = Field(default_factory=RankineParams, alias="Wang et al. 2020")
+    maxEmitterParticles: int = Field(10000, ge=0, description="emitted particles alive at once, beyond the initial fluid (SPlisHSPlasH default 10000); emitters pause while the reserve is full")
+    emitterReuseParticles: bool = Field(False, description="remove (and so reuse) particles that leave [emitterBoxMin, emitterBoxMax]")
+    emitterBoxMin: Vec3 = Field(default_factory=lambda: [-1.0, -1.0, -1.0], description="[m]")
+    emitterBoxMax: Vec3 = Field(default_factory=lambda: [1.0, 1.0, 1.0], description="[m]")
 
     @field_validator("viscosityMethod", mode="before")
     @classmethod
@@ -208,9 +212,66 @@ class FluidBlock(_Block):
         return self
 
 
+class MotionPhase(_Block):
+    """One phase of a body's declared motion (rankine key). Positions and axes in m and world
+    directions; the motion refers to the animation's ``center``, a point that moves with the body."""
+    type: Literal["twist", "circle", "keyframes"] = Field("twist", description="'twist': constant velocity and angular velocity; 'circle': the center moves on a circle (orientation kept); 'keyframes': piecewise linear translation and angle")
+    duration: float | None = Field(None, gt=0, description="[s]; only the last phase may leave it out (it then lasts forever; 'keyframes' default: its last key time)")
+    velocity: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="twist: velocity of the center [m/s]")
+    angularVelocity: float = Field(0.0, description="twist: rotation rate about axis through the center [rad/s], right-handed (negative = clockwise seen from the tip of axis)")
+    axis: Vec3 = Field(default_factory=lambda: [0.0, 1.0, 0.0], description="rotation axis (twist, keyframes) or circle normal (circle)")
+    circleCenter: Vec3 | None = Field(None, description="circle: centre of the circle [m]")
+    radius: float | None = Field(None, gt=0, description="circle: checked against the distance of the body's center from the circle's axis [m]")
+    period: float | None = Field(None, description="circle: time of one revolution [s]; negative = the other way round")
+    keyframes: list[dict] = Field(default_factory=list, description="keyframes: [{time [s], translation [m] (of the center, relative to the phase start), angle [rad] (about axis)}]")
+
+    @model_validator(mode="after")
+    def _phase(self):
+        if float(sum(c * c for c in self.axis)) == 0:
+            raise ValueError("axis must be non-zero")
+        if self.type == "circle":
+            if self.circleCenter is None or not self.period:
+                raise ValueError("a 'circle' phase needs circleCenter and a non-zero period")
+        if self.type == "keyframes":
+            if len(self.keyframes) < 2:
+                raise ValueError("a 'keyframes' phase needs at least two keyframes")
+            times = []
+            for k, key in enumerate(self.keyframes):
+                if not isinstance(key, dict) or not isinstance(key.get("time"), (int, float)):
+                    raise ValueError(f"keyframes.{k}: needs a numeric 'time'")
+                tr = key.get("translation", [0.0, 0.0, 0.0])
+                if not (isinstance(tr, list) and len(tr) == 3 and all(isinstance(c, (int, float)) for c in tr)):
+                    raise ValueError(f"keyframes.{k}.translation: must be a list of 3 numbers")
+                if not isinstance(key.get("angle", 0.0), (int, float)):
+                    raise ValueError(f"keyframes.{k}.angle: must be a number [rad]")
+                times.append(float(key["time"]))
+            if times[0] != 0 or any(b <= a for a, b in zip(times, times[1:])):
+                raise ValueError("keyframe times must start at 0 and increase")
+        return self
+
+
+class Animation(_Block):
+    """rankine key: a kinematic body's motion as phases, one after the other."""
+    center: Vec3 | None = Field(None, description="the body point the motion refers to [m] (default: the body's translation)")
+    phases: list[MotionPhase] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _durations(self):
+        for k, ph in enumerate(self.phases[:-1]):
+            if ph.duration is None and ph.type != "keyframes":
+                raise ValueError(f"phases.{k}.duration: only the last phase may leave out its duration")
+        return self
+
+
+SHAPES = ("box", "sphere", "hemisphere", "cylinder", "propeller")
+
+
 class RigidBody(_Block):
     geometryFile: str | None = Field(None, description="OBJ/PLY/STL path, relative to the scene file")
-    shape: Literal["box"] | None = Field(None, description="rankine key: 'box' = the unit box [-0.5,0.5]^3 (instead of geometryFile)")
+    shape: Literal[SHAPES] | None = Field(None, description="rankine key, instead of geometryFile: 'box' [-0.5,0.5]^3; 'sphere' radius 1; 'hemisphere' radius 1, flat side on y = 0; 'cylinder' radius 1, y in [-0.5, 0.5]; 'propeller' radius 1 about the y axis (see shapeParameters); scale sizes it")
+    shapeParameters: dict = Field(default_factory=dict, description="propeller: blades (3), pitch [rad] (0.5), hubRadius (0.2), hubHeight (0.3), bladeWidth (0.35), bladeThickness (0.06), in units of the radius")
+    animation: Animation | None = Field(None, description="rankine key: declared motion (makes the body kinematic)")
+    sampling: Literal["auto", "lattice", "poisson"] = Field("auto", description="rankine key: boundary samples on planar facets as a lattice, curved parts Poisson-disk ('auto'), or all one way")
     translation: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="[m]")
     rotationAxis: Vec3 = Field(default_factory=lambda: [1.0, 0.0, 0.0])
     rotationAngle: float = Field(0.0, description="[rad]")
@@ -230,16 +291,69 @@ class RigidBody(_Block):
             raise ValueError("scale must be non-zero")
         return self
 
+    @property
+    def animated(self) -> bool:
+        return self.animation is not None
+
+
+class EmitterBlock(_Block):
+    """SPlisHSPlasH emitter: layers of width x height particles (spacing 2r) emitted along the local
+    x axis of the rotated frame (height along local y, width along local z) every 2r / velocity s."""
+    type: Literal[0, 1] = Field(0, description="0 box (width x height), 1 circle (diameter width)")
+    width: float = Field(5, gt=0, description="particles across (circle: the diameter) [-]; fractions are dropped as SPlisHSPlasH does")
+    height: float = Field(5, gt=0, description="particles up (box) [-]")
+    size: list[float] | None = Field(None, min_length=2, max_length=2, description="rankine key: [width, height] of the emitting face in m (circle: [diameter, ignored]); sets width and height to the particles that fit at spacing 2r, so the emitter keeps its size when particleRadius changes")
+    translation: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="centre of the emitting face [m]")
+    rotationAxis: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 1.0])
+    rotationAngle: float = Field(0.0, description="[rad]")
+    velocity: float = Field(1.0, gt=0, description="emission speed along the emitter's x axis [m/s]")
+    id: str = "Fluid"
+    emitStartTime: float = Field(0.0, ge=0, description="[s]")
+    emitEndTime: float = Field(1e30, description="[s]")
+
+
+class SinkBlock(_Block):
+    """rankine key: particles inside the box [start, end] are removed (their slots are reused)."""
+    start: Vec3 = Field(description="box corner [m]")
+    end: Vec3 = Field(description="opposite corner [m]")
+
+    @model_validator(mode="after")
+    def _box(self):
+        if any(e <= s for s, e in zip(self.start, self.end)):
+            raise ValueError(f"end {self.end} must lie above start {self.start} in every coordinate")
+        return self
+
+
+class FluidModel(_Block):
+    """SPlisHSPlasH fluid model: the inside of a closed mesh filled with the fluid lattice (spacing 2r)."""
+    id: str = "Fluid"
+    particleFile: str = Field(description="closed OBJ/PLY/STL mesh, relative to the scene file")
+    translation: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="[m]")
+    rotationAxis: Vec3 = Field(default_factory=lambda: [1.0, 0.0, 0.0])
+    rotationAngle: float = Field(0.0, description="[rad]")
+    scale: Vec3 = Field(default_factory=lambda: [1.0, 1.0, 1.0])
+    initialVelocity: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="[m/s]")
+    initialAngularVelocity: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="[rad/s] about the filled volume's centre")
+    invert: bool = Field(False, description="fill the outside of the mesh within its bounding box")
+
 
 class Scene(_Block):
     Configuration: ConfigBlock = Field(default_factory=ConfigBlock)
     Materials: list[Material] = Field(default_factory=list)
     FluidBlocks: list[FluidBlock] = Field(default_factory=list)
     RigidBodies: list[RigidBody] = Field(default_factory=list)
-    FluidModels: list[dict] = Field(default_factory=list)
-    Emitters: list[dict] = Field(default_factory=list)
+    FluidModels: list[FluidModel] = Field(default_factory=list)
+    Emitters: list[EmitterBlock] = Field(default_factory=list)
+    Sinks: list[SinkBlock] = Field(default_factory=list, description="rankine key: removal boxes")
     AnimationFields: list[dict] = Field(default_factory=list)
     TargetVelocityMotorHingeJoints: list[dict] = Field(default_factory=list)
+
+    def fluid_id(self) -> str:
+        """The id of the (single) fluid phase: of the first FluidBlock, FluidModel or Emitter."""
+        for group in (self.FluidBlocks, self.FluidModels, self.Emitters):
+            if group:
+                return group[0].id
+        return "Fluid"
 
     def material(self, mid: str) -> Material:
         for m in self.Materials:

@@ -2,7 +2,8 @@
 
   neighbours -> density -> pressure.pre_forces (DFSPH: divergence solve) -> non-pressure stages
   (gravity first, then the scene's models in order; each writes acceleration or velocity) ->
-  time step (CFL) -> predict velocity (v += dt a) -> pressure.solve -> advect (x += dt v) -> time
+  time step (CFL) -> predict velocity (v += dt a) -> pressure.solve -> advect (x += dt v) ->
+  bodies (animated bodies to their pose at t + dt) -> emit (sinks remove, emitters add) -> time
 
 Every stage is timed by name; the timings go into the step's stats as ``ms_<stage>``.
 """
@@ -16,7 +17,8 @@ from .timestep import _kernel_advect, _kernel_predict
 
 
 def stage_names(sim) -> list[str]:
-    return ["neighbors", "density", "pre_forces", *[s.name for s in sim.stages], "timestep", "pressure", "advect"]
+    return ["neighbors", "density", "pre_forces", *[s.name for s in sim.stages], "timestep", "pressure", "advect",
+            "bodies", "emit"]
 
 
 class _Timer:
@@ -60,6 +62,11 @@ def step(sim) -> dict:
         sim.solver.solve(sim)
     with timer("advect"):
         _kernel_advect(f.n, f["x"], f["v"], sim.dt)
+    with timer("bodies"):
+        sim.bodies.move(sim.t + sim.dt)
+    with timer("emit"):
+        if sim.sources is not None:
+            sim.sources.apply(sim, sim.t + sim.dt)
     sim.t += sim.dt
     sim.step_count += 1
     return timer.ms

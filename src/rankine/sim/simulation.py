@@ -21,7 +21,7 @@ from ..particles.container import FieldSpec, ParticleSet
 from . import pipeline
 from .timestep import TimeStepper
 
-STATS_COLUMNS = ["step", "time", "dt", "n_fluid", "kinetic_energy", "potential_energy", "density_error_avg",
+STATS_COLUMNS = ["step", "time", "dt", "n_fluid", "n_emitted", "n_removed", "n_out_of_domain", "kinetic_energy", "potential_energy", "density_error_avg",
                  "density_error_max", "pressure_iterations", "divergence_iterations", "divergence_error",
                  "max_speed", "enstrophy", "angular_momentum_x", "angular_momentum_y", "angular_momentum_z",
                  "turbulence_energy", "turbulence_ms", "step_ms"]
@@ -45,7 +45,9 @@ CORE_FIELDS = (
 class Simulation:
     def __init__(self, *, x: np.ndarray, v: np.ndarray, particle_radius: float, rho0: float, gravity,
                  boundary_points: np.ndarray, boundary_body: np.ndarray, solver, stages: list, config,
-                 domain, meshes=None, sort_interval: int = 25, scene=None):
+                 domain, meshes=None, sort_interval: int = 25, scene=None, boundary_group=None,
+                 capacity: int | None = None):
+        from ..boundary.rigid import KinematicBodies
         if backend.arch() is None:
             backend.init("cpu")
         self.r = float(particle_radius)
@@ -57,7 +59,8 @@ class Simulation:
         self.meshes = meshes or []
         self.config = config
         n = len(x)
-        self.fluid = ParticleSet(n)
+        capacity = max(n, capacity or 0)            # room for emitted particles, allocated once
+        self.fluid = ParticleSet(capacity)
         for spec in CORE_FIELDS:
             self.fluid.add_field(spec)
         self.solver = solver
@@ -69,10 +72,13 @@ class Simulation:
         self.fluid.set_numpy("v", v.astype(np.float32))
         self.fluid.set_numpy("m", np.full(n, self.mass, np.float32))
         self.fluid.set_numpy("id", np.arange(n, dtype=np.int32))
+        self.next_id = n
         lo, hi = np.asarray(domain[0], float), np.asarray(domain[1], float)
         self.domain = (lo, hi)
-        self.boundary = Boundary(boundary_points, boundary_body, self.h, lo, hi)
-        self.neighbors = NeighborSearch(lo, hi, self.h, n, sort_interval)
+        self.boundary = Boundary(boundary_points, boundary_body, self.h, lo, hi, boundary_group)
+        self.bodies = KinematicBodies(self.boundary, [], self.meshes)   # animated bodies (build sets them)
+        self.sources = None                                              # emitters and sinks (build sets them)
+        self.neighbors = NeighborSearch(lo, hi, self.h, capacity, sort_interval)
         self.timestep = TimeStepper(config)
         self.dt = float(config.timeStepSize)
         self.t = 0.0
@@ -88,7 +94,10 @@ class Simulation:
         ek, ep, (lx, ly, lz) = fluid_diagnostics(self)
         if not (math.isfinite(ek) and math.isfinite(ep)):
             raise InstabilityError(f"non-finite energy at step {self.step_count}, t = {self.t:.6g} s")
+        src = self.sources
         st = {"step": self.step_count, "time": self.t, "dt": self.dt, "n_fluid": self.fluid.n,
+              "n_emitted": src.n_emitted if src else 0, "n_removed": src.n_removed if src else 0,
+              "n_out_of_domain": src.n_out_of_domain if src else 0,
               "kinetic_energy": ek, "potential_energy": ep, "max_speed": self.timestep.max_speed,
               "density_error_avg": 0.0, "density_error_max": 0.0, "pressure_iterations": 0,
               "divergence_iterations": 0, "divergence_error": 0.0, "enstrophy": math.nan,

@@ -1,7 +1,8 @@
 """Time step: fixed, or the CFL condition as SPlisHSPlasH applies it.
 
-dt = cflFactor * 0.4 * (2 r) / (max_i |v_i + dt a_i| + c), clamped to [cflMinTimeStepSize,
-cflMaxTimeStepSize] ([DF] TimeStep::computeTimeStepSize). c is the solver's signal speed: 0 for
+dt = cflFactor * 0.4 * (2 r) / (max(max_i |v_i + dt a_i|, max_b |v_b|) + c), clamped to [cflMinTimeStepSize,
+cflMaxTimeStepSize] ([DF] TimeStep::computeTimeStepSize); v_b are the animated bodies' sample
+velocities (so a fast body cannot pass through fluid in one step). c is the solver's signal speed: 0 for
 DFSPH and IISPH (exactly SPlisHSPlasH's rule), the speed of sound for WCSPH, whose explicit pressure
 must resolve sound (SPlisHSPlasH leaves that to the user; a too-large step explodes). For WCSPH the
 acoustic bound wins over cflMinTimeStepSize. cflMethod 0 keeps timeStepSize.
@@ -53,7 +54,7 @@ class TimeStepper:
         if self.method == 0:
             return sim.dt
         c = sim.solver.sound_speed(sim)
-        speed = self.max_speed + c
+        speed = max(self.max_speed, sim.bodies.max_speed) + c
         if speed < 1e-12:
             return self.dt_max
         cfl = self.factor * CFL_CONSTANT * self.diameter / speed

@@ -49,6 +49,16 @@ def _kernel_curl(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template()
         out[i] = curl(i, x, v, m, rho, nbr, cnt, h)
 
 
+@qd.kernel
+def _kernel_curl_fresh(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), rho: qd.template(),
+                       nbr: qd.template(), cnt: qd.template(), h: qd.f32, out: qd.template(), fresh: qd.template()):
+    # ALGORITHM.md section 2: an emitted particle's omega_prev is the curl of its velocity at its first step
+    for i in range(n):
+        if fresh[i] != 0:
+            out[i] = curl(i, x, v, m, rho, nbr, cnt, h)
+            fresh[i] = 0
+
+
 def compute_curl(sim, velocity: str, out: str):
     """out = SPH curl of the fluid field ``velocity`` (eq. 1)."""
     f, nb = sim.fluid, sim.neighbors
@@ -165,6 +175,8 @@ class VorticityRestoring:
     def declare(self, fluid):
         fluid.add_field(FieldSpec("omega_prev", dim=3, persistent=True, export="vorticity", owner=self.name,
                                   unit="1/s", doc="curl of the refined velocity (R5), carried to the next step"))
+        fluid.add_field(FieldSpec("vorticity_fresh", dtype="i32", persistent=True, owner=self.name, initial=1,
+                                  doc="1 for a particle emitted since the last step: omega_prev not yet set"))
         fluid.add_field(FieldSpec("delta_omega", dim=3, export="delta_omega", owner=self.name, unit="1/s",
                                   doc="dissipated vorticity omega_ideal - omega_actual (R1)"))
         fluid.add_field(FieldSpec("delta_u", dim=3, export="delta_u", owner=self.name, unit="m/s",
@@ -189,6 +201,10 @@ class VorticityRestoring:
     def apply(self, sim):
         if not self.initialised:
             self.initialise(sim)
+        elif sim.sources is not None and sim.sources.emitters:
+            f, nb = sim.fluid, sim.neighbors
+            _kernel_curl_fresh(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, f["omega_prev"],
+                               f["vorticity_fresh"])
         dt = sim.dt                      # the step just simulated (ALGORITHM.md 4c)
         self.dissipated(sim, dt)
         self.added = self.refine(sim, dt)

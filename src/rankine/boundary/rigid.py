@@ -1,0 +1,198 @@
+"""Kinematic (animated) rigid bodies: a declared motion moves a body's boundary samples.
+
+A body's motion is a list of phases (scene key ``animation``). Each phase moves the body rigidly
+about its ``center``, a point fixed in the body (default: the body's translation):
+
+* ``twist``      the center moves with constant velocity u, the body turns at constant rate w about
+                 ``axis`` through the center: x(tau) = c0 + u tau + Rot(axis, w tau) (x0 - c0);
+* ``circle``     the center moves on a circle about the line (``circleCenter``, ``axis``) with the
+                 given ``period``, the orientation is kept (a stirring stick);
+* ``keyframes``  piecewise linear translation of the center and angle about ``axis``.
+
+Poses are closed-form in time (no integration drift): the pose at t is the composition of every
+finished phase's end pose with the current phase's pose. The velocity of a body point x is
+v = u + w x (x - c(t)): exact for the twist and circle, the keyframe segment's slope for keyframes.
+Samples keep their Akinci volumes (computed once, per body, at rest).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import quadrants as qd
+
+from ..geometry.sampling import rotation_matrix
+
+vec3 = qd.types.vector(3, qd.f32)
+mat3 = qd.types.matrix(3, 3, qd.f32)
+
+
+class MotionError(ValueError):
+    """A declared motion that cannot be followed (e.g. a circle radius that does not match)."""
+
+
+class Pose:
+    """x_world = R x_rest + t; with the center c (world), its velocity u and the angular velocity w."""
+
+    __slots__ = ("R", "t", "c", "u", "w")
+
+    def __init__(self, R, t, c, u, w):
+        self.R, self.t, self.c, self.u, self.w = R, t, c, u, w
+
+    def apply(self, x: np.ndarray) -> np.ndarray:
+        return np.asarray(x) @ self.R.T + self.t
+
+    def velocity(self, x: np.ndarray) -> np.ndarray:
+        """Velocity of the body points now at world positions x."""
+        return self.u + np.cross(self.w, np.asarray(x) - self.c)
+
+
+def _unit(a) -> np.ndarray:
+    a = np.asarray(a, dtype=np.float64)
+    return a / np.linalg.norm(a)
+
+
+class Motion:
+    """The declared motion of one body (an ``Animation`` block), evaluated in closed form."""
+
+    def __init__(self, animation, default_center, where: str = "animation"):
+        self.center0 = np.asarray(animation.center if animation.center is not None else default_center, float)
+        self.phases = list(animation.phases)
+        self.where = where
+        # start time, and the pose (R, t) at the start, of every phase
+        self.starts: list[float] = []
+        self.start_pose: list[tuple[np.ndarray, np.ndarray]] = []
+        t0, R, t = 0.0, np.eye(3), np.zeros(3)
+        for k, ph in enumerate(self.phases):
+            self.starts.append(t0)
+            self.start_pose.append((R, t))
+            if k == len(self.phases) - 1:
+                break
+            dur = self._duration(ph)
+            Rp, tp = self._phase_transform(ph, dur, R @ self.center0 + t, k)
+            R, t = Rp @ R, Rp @ t + tp
+            t0 += dur
+        self.end = t0 + (self._duration(self.phases[-1]) or math.inf)
+
+    @staticmethod
+    def _duration(ph) -> float | None:
+        if ph.duration is not None:
+            return float(ph.duration)
+        if ph.type == "keyframes":
+            return float(ph.keyframes[-1]["time"])
+        return None
+
+    def _keyframe_state(self, ph, tau: float):
+        """(displacement, angle, their rates) of a keyframe phase at local time tau."""
+        keys = ph.keyframes
+        times = np.array([float(k["time"]) for k in keys])
+        tr = np.array([k.get("translation", [0.0, 0.0, 0.0]) for k in keys], dtype=float)
+        ang = np.array([float(k.get("angle", 0.0)) for k in keys])
+        if tau >= times[-1]:
+            return tr[-1], ang[-1], np.zeros(3), 0.0
+        s = int(np.searchsorted(times, tau, side="right")) - 1
+        s = max(s, 0)
+        span = times[s + 1] - times[s]
+        f = (tau - times[s]) / span
+        d = tr[s] + f * (tr[s + 1] - tr[s])
+        a = ang[s] + f * (ang[s + 1] - ang[s])
+        return d, a, (tr[s + 1] - tr[s]) / span, (ang[s + 1] - ang[s]) / span
+
+    def _phase_state(self, ph, tau: float, c0: np.ndarray, k: int):
+        """Within phase k at local time tau, for a center starting at c0: (Rrel, c, u, w)."""
+        axis = _unit(ph.axis)
+        if ph.type == "twist":
+            u = np.asarray(ph.velocity, float)
+            w = ph.angularVelocity * axis
+            return rotation_matrix(axis, ph.angularVelocity * tau), c0 + u * tau, u, w
+        if ph.type == "circle":
+            C = np.asarray(ph.circleCenter, float)
+            rel = c0 - C
+            rel -= axis * rel.dot(axis)
+            rad = float(np.linalg.norm(rel))
+            if ph.radius is not None and abs(rad - ph.radius) > 0.01 * ph.radius + 1e-9:
+                raise MotionError(f"{self.where}.phases.{k}.radius: the body's center is {rad:.6g} m from the circle's "
+                                  f"axis at the start of the phase, not {ph.radius:g} m")
+            rate = 2.0 * math.pi / ph.period
+            Rc = rotation_matrix(axis, rate * tau)
+            c = c0 + (Rc @ rel - rel)
+            u = rate * np.cross(axis, Rc @ rel)
+            return np.eye(3), c, u, np.zeros(3)
+        d, a, dd, da = self._keyframe_state(ph, tau)
+        return rotation_matrix(axis, a), c0 + d, dd, da * axis
+
+    def _phase_transform(self, ph, tau: float, c0: np.ndarray, k: int):
+        """The rigid map x -> Rrel x + t of phase k over local time tau (x at the phase start)."""
+        Rrel, c, _, _ = self._phase_state(ph, tau, c0, k)
+        return Rrel, c - Rrel @ c0
+
+    def pose(self, time: float) -> Pose:
+        k = int(np.searchsorted(self.starts, time, side="right")) - 1
+        k = max(k, 0)
+        ph = self.phases[k]
+        R0, t0 = self.start_pose[k]
+        c0 = R0 @ self.center0 + t0
+        dur = self._duration(ph)
+        tau = time - self.starts[k]
+        if dur is not None and tau >= dur:           # after the last finite phase: at rest
+            Rrel, c, _, _ = self._phase_state(ph, dur, c0, k)
+            u, w = np.zeros(3), np.zeros(3)
+        else:
+            Rrel, c, u, w = self._phase_state(ph, tau, c0, k)
+        R = Rrel @ R0
+        t = Rrel @ (t0 - c0) + c
+        return Pose(R, t, c, u, w)
+
+
+@qd.kernel
+def _kernel_move(start: qd.i32, count: qd.i32, x0: qd.template(), R: mat3, t: vec3, c: vec3, u: vec3, w: vec3,
+                 x: qd.template(), v: qd.template()):
+    for k in range(start, start + count):
+        p = R @ x0[k] + t
+        x[k] = p
+        v[k] = u + w.cross(p - c)
+
+
+@qd.kernel
+def _kernel_max_speed(n: qd.i32, v: qd.template()) -> qd.f32:
+    most = 0.0
+    for k in range(n):
+        qd.atomic_max(most, v[k].norm())
+    return most
+
+
+class KinematicBodies:
+    """The animated bodies of a scene: their sample ranges in the boundary set, motions and meshes."""
+
+    def __init__(self, boundary, bodies: list[tuple[int, int, int, Motion]], meshes):
+        """bodies: (body index, first sample, sample count, motion)."""
+        self.boundary = boundary
+        self.bodies = bodies
+        self.meshes = meshes
+        self.max_speed = 0.0
+        if bodies:
+            b = boundary.set
+            b.set_numpy("x0", b.numpy("x"))         # rest positions (the pose at t = 0 is the identity)
+
+    def __bool__(self) -> bool:
+        return bool(self.bodies)
+
+    def move(self, time: float):
+        """Place every animated body's samples at ``time`` with their velocities; rebuild the grid."""
+        if not self.bodies:
+            return
+        b = self.boundary.set
+        for _, start, count, motion in self.bodies:
+            p = motion.pose(time)
+            _kernel_move(start, count, b["x0"], mat3(p.R.tolist()), vec3(*p.t), vec3(*p.c), vec3(*p.u),
+                         vec3(*p.w), b["x"], b["v"])
+        self.boundary.grid.build(self.boundary.n, b["x"])
+        self.max_speed = float(_kernel_max_speed(self.boundary.n, b["v"]))
+
+    def posed_meshes(self, time: float):
+        """Every body's triangles at ``time`` (static bodies as built)."""
+        out = list(self.meshes)
+        for i, _, _, motion in self.bodies:
+            v, f = self.meshes[i]
+            out[i] = (motion.pose(time).apply(v), f)
+        return out

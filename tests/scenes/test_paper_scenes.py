@@ -1,0 +1,77 @@
+"""The paper's three scenes at CI scale (particleRadius 0.025 m), a few hundred steps each: no NaN,
+nothing leaves a closed tank or the domain, no fluid inside a (moving) body, the density solve
+converges every step, and the density after the run is close to rest density."""
+import functools
+
+import numpy as np
+import pytest
+
+import rankine
+from rankine.geometry.sampling import inside_mesh
+from rankine.scene.load import builtin_scenes, load_scene
+
+CI = ["Configuration.particleRadius=0.025"]
+STEPS = {"tunnel_hemisphere": 400, "propeller": 400, "stirring": 300}
+
+
+@functools.cache
+def run(name):
+    ld = load_scene(name, CI)
+    sim = rankine.build(ld)
+    n0 = sim.fluid.n
+    rows = [sim.step() for _ in range(STEPS[name])]
+    return ld, sim, n0, rows
+
+
+def test_paper_scenes_are_built_in():
+    assert {"tunnel_hemisphere", "propeller", "stirring"} <= set(builtin_scenes())
+
+
+@pytest.mark.parametrize("name", sorted(STEPS))
+def test_paper_scene_runs_at_ci_scale(name):
+    ld, sim, n0, rows = run(name)
+    cfg = ld.scene.Configuration
+    x = sim.positions()
+    assert np.isfinite(x).all() and np.isfinite(sim.velocities()).all()
+    last = rows[-1]
+    assert last["n_out_of_domain"] == 0
+    assert last["n_fluid"] == n0 + last["n_emitted"] - last["n_removed"]
+    if name == "tunnel_hemisphere":
+        assert last["n_emitted"] > 0 and last["n_removed"] > 0      # water comes in and leaves
+    else:
+        assert last["n_removed"] == 0                                # closed tanks lose nothing
+    # no fluid inside an obstacle at its current pose
+    for i, (v, f) in enumerate(sim.bodies.posed_meshes(sim.t)):
+        if ld.scene.RigidBodies[i].isWall:
+            continue
+        assert inside_mesh(x, v, f).min() > 0, f"fluid inside body {i}"
+    # inside the tank/channel
+    tank = ld.scene.RigidBodies[0]
+    lo = np.asarray(tank.translation) - 0.5 * np.asarray(tank.scale)
+    hi = np.asarray(tank.translation) + 0.5 * np.asarray(tank.scale)
+    assert np.all(x > lo) and np.all(x < hi)
+    # the density solve converged in every step
+    for st in rows:
+        assert st["pressure_iterations"] < cfg.DFSPH.maxIterations
+        assert st["density_error_avg"] <= cfg.DFSPH.maxError * (1 + 1e-6)
+    # and the density, recomputed after the last step, is near rest (average compression)
+    sim.refresh_density()
+    compression = np.maximum(sim.densities() / sim.rho0 - 1.0, 0.0).mean()
+    assert compression < 0.005
+
+
+def test_propeller_is_lowered_at_its_declared_speed():
+    ld, sim, _, rows = run("propeller")
+    # lowered at 0.1 m/s: after 1.6 s its center is 0.16 m lower
+    pose = sim.bodies.bodies[0][3].pose(sim.t)
+    assert pose.c[1] == pytest.approx(0.68 - 0.1 * sim.t, abs=1e-6)
+    assert np.allclose(pose.u, [0, -0.1, 0])
+
+
+def test_stirring_stick_moves_at_uniform_speed_and_drives_the_water():
+    ld, sim, _, rows = run("stirring")
+    motion = sim.bodies.bodies[0][3]
+    speeds = [np.linalg.norm(motion.pose(t).u) for t in (0.1, 1.0, 3.0, 7.9)]
+    assert np.allclose(speeds, 2 * np.pi * 0.3 / 3.7699, rtol=1e-9)
+    # the stick moves counter-clockwise about +y (positive period): the water follows
+    assert rows[-1]["angular_momentum_y"] > 0
