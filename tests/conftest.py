@@ -14,6 +14,15 @@ DATA = Path(__file__).parent / "data"
 SHARED = Path(__file__).resolve().parents[2] / "shared"
 
 
+@pytest.fixture(autouse=True, scope="module")
+def _fresh_backend():
+    """Each test module starts with a fresh quadrants program: a process holds at most 512 field
+    trees (about ten per Simulation), and the whole suite builds far more Simulations than that.
+    Module-level caches of Simulations (functools.cache) are only used within their module."""
+    backend.reset()
+    yield
+
+
 @pytest.fixture
 def data_dir():
     return DATA

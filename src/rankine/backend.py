@@ -5,6 +5,12 @@ kernels for the CPU (LLVM, all cores) or CUDA from one source. It can only be in
 process with one architecture, so every Simulation in a process shares it: asking for another
 architecture later is an error, never a silent switch. A CUDA request on a machine without a GPU
 fails with a clear message instead of quadrants' default silent CPU fallback.
+
+quadrants keeps at most 512 field trees per process (fields allocated between two kernel launches
+share one; a Simulation makes about ten). A process that builds many Simulations one after another
+(a test session, a parameter sweep in one worker) calls ``reset()`` between them: it frees every
+field and compiled kernel (kernels reload from the on-disk cache), so earlier Simulations must not
+be used afterwards.
 """
 from __future__ import annotations
 
@@ -43,8 +49,19 @@ def init(arch: str = "cpu", threads: int | None = None, debug: bool = False) -> 
             raise BackendError(f"--arch cuda was requested but no usable CUDA GPU was found ({exc})") from None
     else:
         qd.init(arch=qd.cpu, **kw)
-    _state["arch"] = arch
+    _state.update(arch=arch, threads=threads, debug=debug)
     return arch
+
+
+def reset() -> None:
+    """Free all fields and kernels of this process and initialise again with the same settings.
+    Simulations built before are invalid afterwards."""
+    if not _state:
+        return
+    settings = dict(_state)
+    qd.reset()
+    _state.clear()
+    init(settings["arch"], settings["threads"], settings["debug"])
 
 
 def arch() -> str | None:

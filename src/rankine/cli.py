@@ -76,10 +76,12 @@ def _cmd_scenes() -> int:
 
     for name, path in builtin_scenes().items():
         try:
-            desc = json.loads(path.read_text()).get("description", "")
-        except Exception:
-            desc = ""
-        print(f"{name:20s} {desc}")
+            data = json.loads(path.read_text())
+        except (OSError, ValueError):
+            data = {}
+        print(f"{name:20s} {data.get('description', '')}")
+        for line in data.get("variants", []):
+            print(f"{'':20s}   {line}")
     return 0
 
 

@@ -75,3 +75,20 @@ def test_stirring_stick_moves_at_uniform_speed_and_drives_the_water():
     assert np.allclose(speeds, 2 * np.pi * 0.3 / 3.7699, rtol=1e-9)
     # the stick moves counter-clockwise about +y (positive period): the water follows
     assert rows[-1]["angular_momentum_y"] > 0
+
+
+def test_spinning_propeller_does_not_let_fluid_through_its_blades():
+    """The propeller submerged and spinning from the start (5 rad/s: blade tips at 1.25 m/s, blades
+    0.015 m thick at r = 0.025 m): no fluid particle inside a blade or the hub at any checked step,
+    the CFL step resolving the tip speed, and the water turning clockwise with it."""
+    ld = load_scene("propeller", CI + ["RigidBodies.1.translation=[0, 0.3, 0]",
+                                       'RigidBodies.1.animation.phases=[{"angularVelocity": -5.0}]'])
+    sim = rankine.build(ld)
+    for k in range(150):
+        st = sim.step()
+        assert st["dt"] <= 0.5 * 0.4 * 0.05 / max(sim.bodies.max_speed, 1e-9) * (1 + 1e-6)
+        if k % 10 == 9:
+            v, f = sim.bodies.posed_meshes(sim.t)[1]
+            assert inside_mesh(sim.positions(), v, f).min() > 0, f"fluid inside the propeller at step {k}"
+    assert sim.bodies.max_speed == pytest.approx(5.0 * 0.25, rel=0.02)
+    assert st["angular_momentum_y"] < 0

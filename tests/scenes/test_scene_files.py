@@ -27,6 +27,24 @@ def test_splishsplash_scene_runs_unchanged(data_dir):
     assert np.all(x > lo - 1e-3) and np.all(x < hi + 1e-3), "fluid left the box"
 
 
+def test_splishsplash_emitter_scene_runs(data_dir):
+    """SPlisHSPlasH's emitter format (integer-ish width/height, fractional height dropped as there,
+    start and end times, the material's reserve) runs; a body marked isAnimated without our
+    'animation' block (SPlisHSPlasH would move it from a script) stays put, with a warning."""
+    loaded = load_scene(data_dir / "scenes" / "EmitterModel.json")
+    assert any("isAnimated" in w and "animation" in w for w in loaded.warnings)
+    assert not any("unknown key" in w for w in loaded.warnings)
+    sim = rankine.build(loaded)
+    assert sim.fluid.n == 0 and not sim.bodies
+    while sim.t < 0.4:
+        st = sim.step()
+    layers = int(0.2 * 2 / 0.05 + 1e-9) + 1                 # due at 0.1, 0.125, ..., 0.3
+    assert st["n_emitted"] == layers * 5 * 4 == sim.fluid.n
+    assert np.isfinite(sim.positions()).all()
+    x = sim.positions()
+    assert np.all(x[:, 0] > -1.0) and np.all(x[:, 0] < 1.0)
+
+
 @pytest.mark.parametrize("name", sorted(set(builtin_scenes()) - PAPER_SCENES))
 def test_builtin_scene_runs_at_ci_scale(name):
     sim = rankine.build(name, {"Configuration.particleRadius": CI_RADIUS[name]})

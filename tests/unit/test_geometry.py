@@ -117,10 +117,10 @@ def test_no_fluid_is_generated_inside_a_body(tmp_path):
     dist = np.linalg.norm(x - 0.3, axis=1)
     assert dist.min() > 0.15 + R                              # outside the ball
     d, _ = cKDTree(sim.boundary_positions()).query(x)
-    assert d.min() >= 2 * R * (1 - 1e-5)                      # a diameter from every boundary sample
+    assert d.min() >= 1.2 * R * (1 - 1e-5)                    # FLUID_CLEARANCE_RADII from every sample
     assert any("not generated" in w for w in ld.warnings)
     # the block's other particles are all there: the tank (walls 2.2 r from the samples) lost none
     expected = (0.6 / (2 * R)) ** 3
     lost = expected - sim.fluid.n
-    ball = 4 / 3 * math.pi * (0.15 + 2 * R) ** 3 / (2 * R) ** 3
+    ball = 4 / 3 * math.pi * (0.15 + 1.2 * R) ** 3 / (2 * R) ** 3
     assert lost == pytest.approx(ball, rel=0.15)

@@ -20,6 +20,11 @@ MAX_PARTICLES = 50_000_000
 # lattice layer, 150 of 1000 kg/m^3; tests/unit/test_boundary.py), so fluid that fills a container
 # up to its walls, as SPlisHSPlasH scenes do, starts at rest density and rests on the surface.
 WALL_OFFSET_RADII = 1.2
+# No fluid is generated closer than this many radii to a boundary sample. The lattice then leaves
+# gaps between 1.2 r and 3.2 r, on average the 2.2 r at which a flat Akinci wall holds a lattice at
+# rest density. A wider clearance leaves voids along submerged obstacles that the hydrostatic head
+# collapses at sqrt(2 g depth) (measured: 2 m/s under a stick 0.5 m deep with a 2 r clearance).
+FLUID_CLEARANCE_RADII = 1.2
 
 
 def _check_count(est: float, r: float, where: str):
@@ -108,14 +113,15 @@ def boundary_geometry(loaded: LoadedScene, r: float):
 
 
 def remove_fluid_in_bodies(loaded: LoadedScene, x, v, bx, meshes, r: float):
-    """Drop fluid inside a closed obstacle or closer than one particle diameter to a boundary sample
-    (walls hold fluid 2.2 r from their samples, so fluid filling a container is kept)."""
+    """Drop fluid inside a closed obstacle or closer than FLUID_CLEARANCE_RADII r to a boundary
+    sample (walls hold fluid 2.2 r from their samples, so fluid filling a container is kept)."""
     from scipy.spatial import cKDTree
 
     keep = np.ones(len(x), dtype=bool)
+    clearance = FLUID_CLEARANCE_RADII * r
     if len(bx):
-        d, _ = cKDTree(bx).query(x, distance_upper_bound=2 * r)
-        keep &= ~(d < 2 * r)
+        d, _ = cKDTree(bx).query(x, distance_upper_bound=clearance)
+        keep &= ~(d < clearance)
     for i, rb in enumerate(loaded.scene.RigidBodies):
         vm, fm = meshes[i]
         if rb.isWall or rb.mapInvert or not _watertight(vm, fm):
@@ -229,8 +235,8 @@ def build(loaded: LoadedScene | dict | str, overrides=None):
     bx, bbody, bgroup, meshes = boundary_geometry(loaded, r)
     x, v, dropped = remove_fluid_in_bodies(loaded, x, v, bx, meshes, r)
     if dropped:
-        loaded.warnings.append(f"{dropped} fluid particles inside a body or closer than 2r to its boundary "
-                               "samples were not generated")
+        loaded.warnings.append(f"{dropped} fluid particles inside a body or closer than {FLUID_CLEARANCE_RADII:g} r "
+                               "to its boundary samples were not generated")
     if len(x) == 0 and not scene.Emitters:
         raise SceneError(f"{loaded.source}: no fluid particle is left outside the bodies")
     if cfg.domain is not None:
