@@ -4,7 +4,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .io.output import standard_writers, write_static
+from .io.output import frame_arrays, standard_writers, write_static
+from .io.vtk import write_points_vtu
+from .sim.stability import InstabilityError
 
 
 class OutputExistsError(ValueError):
@@ -51,7 +53,13 @@ def run_to_directory(scene, out, until=None, steps=None, callbacks=(), overrides
     sim = build(loaded)
     write_static(out, sim)
     until, steps = end_condition(loaded, until, steps)
-    sim.run(until=until, steps=steps, callbacks=[*standard_writers(out, sim), *callbacks])
+    try:
+        sim.run(until=until, steps=steps, callbacks=[*standard_writers(out, sim), *callbacks])
+    except InstabilityError as exc:
+        failed = out / "failed_state.vtu"
+        write_points_vtu(failed, sim.positions(), frame_arrays(sim))
+        raise InstabilityError(f"{exc}. The state of that step is in {failed}; the frames and stats.csv rows "
+                               "before it are complete") from None
     if preview:
         from .post.preview import write_preview
         write_preview(out / "preview.png", sim)

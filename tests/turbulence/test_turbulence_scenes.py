@@ -56,11 +56,12 @@ def test_s1_models_add_no_energy_to_a_settled_tank(solver, model):
     assert ratio < 1.25, f"{model} with {solver}: settled kinetic energy {ratio:.2f}x the base solver's"
 
 
-def _vortex_box(beta=0.0, model="rankine", params=None, T=0.6, nu=0.05):
+def _vortex_box(beta=0.0, model="rankine", params=None, T=0.6, nu=0.05, config=None):
     L = 0.8
     block = params if params is not None else {"beta": beta, "kinematicViscosity": nu}
     scene = {"Configuration": {"particleRadius": 0.025, "gravitation": [0, 0, 0], "cflMethod": 0, "timeStepSize": 0.005,
-                               "boundaryHandlingMethod": 0, "maxError": 0.05, "computeVorticity": True},
+                               "boundaryHandlingMethod": 0, "maxError": 0.05, "computeVorticity": True,
+                               **(config or {})},
              "Materials": [{"id": "Fluid", "viscosityMethod": 0, "vorticityMethod": model, "Wang et al. 2020": block}],
              "RigidBodies": [{"shape": "box", "translation": [L / 2] * 3, "scale": [L] * 3, "isWall": True}],
              "FluidBlocks": [{"start": [0, 0, 0], "end": [L] * 3}]}
@@ -103,9 +104,13 @@ def test_s2_unsafe_setting_is_warned_and_limited_by_default():
     ek_lim, _, warn_lim = _vortex_box(params=unsafe, T=0.3)
     assert any("r_c is limited to" in w and "2.25x" in w for w in warn_lim), warn_lim
     assert np.isfinite(ek_lim).all() and ek_lim.max() <= ek_lim[0] * 1.01
-    ek_lit, _, warn_lit = _vortex_box(params=dict(unsafe, limitCoreRadius=False), T=0.3)
+    literal = dict(unsafe, limitCoreRadius=False)
+    ek_lit, _, warn_lit = _vortex_box(params=literal, T=0.3, config={"speedLimit": 0})   # monitor off
     assert any("limitCoreRadius is false" in w for w in warn_lit), warn_lit
     assert ek_lit.max() > 10 * ek_lit[0], "the literal unsafe setting should blow up (vorticity grows)"
+    # with the default instability monitor the same run stops, naming the speed and the particle
+    with pytest.raises(rankine.InstabilityError, match="above the limit .* worst particle id"):
+        _vortex_box(params=literal, T=0.3)
 
 
 def test_s2_lost_vorticity_is_put_back():

@@ -19,6 +19,7 @@ from ..turbulence.vorticity import enstrophy
 from ..neighbors.search import NeighborSearch
 from ..particles.container import FieldSpec, ParticleSet
 from . import pipeline
+from .stability import InstabilityError, StabilityMonitor  # noqa: F401  (InstabilityError: public here)
 from .timestep import TimeStepper
 
 STATS_COLUMNS = ["step", "time", "dt", "n_fluid", "n_emitted", "n_removed", "n_out_of_domain", "kinetic_energy", "potential_energy", "density_error_avg",
@@ -26,9 +27,6 @@ STATS_COLUMNS = ["step", "time", "dt", "n_fluid", "n_emitted", "n_removed", "n_o
                  "max_speed", "enstrophy", "angular_momentum_x", "angular_momentum_y", "angular_momentum_z",
                  "turbulence_energy", "turbulence_ms", "step_ms"]
 
-
-class InstabilityError(RuntimeError):
-    """The simulation produced non-finite or runaway values."""
 
 
 CORE_FIELDS = (
@@ -85,6 +83,7 @@ class Simulation:
         self.step_count = 0
         self.sync = backend.sync
         self.last_stats: dict = {}
+        self.monitor = None          # StabilityMonitor, made at the first step (after build set bodies, sources)
 
     # -- stepping ------------------------------------------------------------------------------
     def step(self) -> dict:
@@ -92,8 +91,6 @@ class Simulation:
         ms = pipeline.step(self)
         total = (time.perf_counter() - t0) * 1e3
         ek, ep, (lx, ly, lz) = fluid_diagnostics(self)
-        if not (math.isfinite(ek) and math.isfinite(ep)):
-            raise InstabilityError(f"non-finite energy at step {self.step_count}, t = {self.t:.6g} s")
         src = self.sources
         st = {"step": self.step_count, "time": self.t, "dt": self.dt, "n_fluid": self.fluid.n,
               "n_emitted": src.n_emitted if src else 0, "n_removed": src.n_removed if src else 0,
@@ -113,6 +110,9 @@ class Simulation:
             st["enstrophy"] = enstrophy(self, self.vorticity_field)
         for name, v in ms.items():
             st[f"ms_{name}"] = v
+        if self.monitor is None:
+            self.monitor = StabilityMonitor(self, self.config)
+        self.monitor.check(self, st, (ek, ep))
         self.last_stats = st
         return st
 

@@ -49,7 +49,7 @@ class TimeStepper:
         f = sim.fluid
         self.max_speed = float(_kernel_max_speed(f.n, f["v"], f["a"], sim.dt)) if f.n else 0.0
         if not math.isfinite(self.max_speed):
-            from .simulation import InstabilityError
+            from .stability import InstabilityError
             raise InstabilityError(f"non-finite velocity at step {sim.step_count}, t = {sim.t:.6g} s")
         if self.method == 0:
             return sim.dt
