@@ -35,7 +35,7 @@ def test_default_speed_bound_is_derived_from_the_scene():
 def test_non_converged_solve_for_several_steps_stops_the_run():
     sim, msg = run_until_error({"Configuration.maxIterations": 1, "Configuration.maxError": 1e-4,
                                 "Configuration.nonConvergedSteps": 3, "Configuration.densityErrorLimit": 1e9})
-    assert sim.step_count == 3 and "hit maxIterations 1 in 3 consecutive steps" in msg
+    assert sim.step_count == 3 and "hit maxIterations 1" in msg and "in 3 consecutive steps" in msg
 
 
 def test_density_error_far_beyond_tolerance_stops_the_run():

@@ -7,7 +7,10 @@ After every step the monitor checks, in order:
   sqrt(2 |g| H), the emitters' speeds, the animated bodies' fastest samples, the initial velocities;
 * an average density error above ``Configuration.densityErrorLimit`` [% of rho0], by default
   DENSITY_FACTOR x the solver's maxError (at least 1 %);
-* a density solve that hit maxIterations in ``Configuration.nonConvergedSteps`` consecutive steps.
+* a density solve that hit maxIterations still NONCONVERGED_FACTOR x its maxError away, in
+  ``Configuration.nonConvergedSteps`` consecutive steps (hitting the cap close to the tolerance is
+  common and harmless: a settling 40-layer tank at SPlisHSPlasH's default 0.01 % does it for
+  dozens of steps, ending at 0.01-0.03 %).
 The error names the step, the time, the quantity, the limit and the worst particle (id, position).
 """
 from __future__ import annotations
@@ -19,6 +22,7 @@ import numpy as np
 SPEED_FACTOR = 5.0       # a speed 5x beyond anything the scene drives is a blow-up, not a splash
 DENSITY_FACTOR = 20.0    # an average compression 20x the tolerance means the solve has lost control
 MIN_DENSITY_LIMIT = 1.0  # % of rho0
+NONCONVERGED_FACTOR = 10.0
 
 
 class InstabilityError(RuntimeError):
@@ -42,6 +46,7 @@ class StabilityMonitor:
         limit = getattr(config, "densityErrorLimit", None)
         self.density_limit = limit if limit is not None else (
             max(DENSITY_FACTOR * tol, MIN_DENSITY_LIMIT) if tol is not None else None)
+        self.converged_enough = NONCONVERGED_FACTOR * tol if tol is not None else None
         self.patience = int(getattr(config, "nonConvergedSteps", 25) or 0)
         self.unconverged = 0
 
@@ -83,7 +88,10 @@ class StabilityMonitor:
             self._fail(sim, f"average density error {err:.4g} % is above the limit {self.density_limit:.4g} % "
                             "(Configuration.densityErrorLimit)", int(np.argmax(sim.densities())))
         if self.max_iterations and self.patience:
-            self.unconverged = self.unconverged + 1 if stats.get("pressure_iterations", 0) >= self.max_iterations else 0
+            failed = (stats.get("pressure_iterations", 0) >= self.max_iterations
+                      and err > self.converged_enough)
+            self.unconverged = self.unconverged + 1 if failed else 0
             if self.unconverged >= self.patience:
-                self._fail(sim, f"the density solve hit maxIterations {self.max_iterations} in {self.unconverged} "
-                                "consecutive steps (Configuration.nonConvergedSteps)", int(np.argmax(sim.densities())))
+                self._fail(sim, f"the density solve hit maxIterations {self.max_iterations} with the error still above "
+                                f"{NONCONVERGED_FACTOR:g}x maxError in {self.unconverged} consecutive steps "
+                                "(Configuration.nonConvergedSteps)", int(np.argmax(sim.densities())))
