@@ -70,9 +70,8 @@ def test_circle_keeps_orientation_and_speed():
 
 
 def test_circle_radius_mismatch_is_an_error():
-    m = motion([{"type": "circle", "circleCenter": [0, 0, 0], "radius": 0.5, "period": 2.0}], (0.3, 0, 0))
-    with pytest.raises(MotionError, match="radius"):
-        m.pose(0.1)
+    with pytest.raises(MotionError, match="radius"):     # checked when the motion is made
+        motion([{"type": "circle", "circleCenter": [0, 0, 0], "radius": 0.5, "period": 2.0}], (0.3, 0, 0))
 
 
 def test_keyframes_interpolate_linearly():

@@ -66,6 +66,7 @@ class Motion:
         for k, ph in enumerate(self.phases):
             self.starts.append(t0)
             self.start_pose.append((R, t))
+            self._phase_state(ph, 0.0, R @ self.center0 + t, k)      # raises MotionError for a bad phase
             if k == len(self.phases) - 1:
                 break
             dur = self._duration(ph)

@@ -35,7 +35,6 @@ MAX_BOXES = 16
 
 class Emitter:
     def __init__(self, block, r: float, h: float, where: str = "Emitters"):
-        self.block = block
         self.d = 2.0 * r
         R = rotation_matrix(block.rotationAxis, block.rotationAngle)
         self.R = R
@@ -69,30 +68,25 @@ class Emitter:
         self.zone_center = self.x0 + 0.5 * h * self.direction
         self.zone_half = 0.5 * np.array([2 * h, across[0], across[1]])
 
-    def per_layer(self) -> int:
-        return len(self.layer)
-
     @property
     def next_time(self) -> float:
         """When the next layer is due (layer k at emitStartTime + k 2r / velocity, no summed drift)."""
         return self.start + self.count * self.period
 
     def due(self, t: float, room: int):
-        """Positions and velocities of the layers due by time t that fit into ``room`` particles;
-        and whether a due layer had no room (the reserve is full: it is skipped, not emitted later)."""
+        """Positions and velocities of the layers due by time t that fit into ``room`` particles, or
+        None; a due layer without room is skipped (the reserve is full), not emitted later."""
         eps = 1e-9 * self.period
-        xs, paused = [], False
+        xs = []
         while self.next_time <= t + eps and self.next_time <= self.end + eps:
             if room >= len(self.layer):
                 xs.append(self.layer + self.x0 + (t - self.next_time) * self.velocity)
                 room -= len(self.layer)
-            else:
-                paused = True
             self.count += 1
         if not xs:
-            return None, paused
+            return None
         x = np.concatenate(xs)
-        return (x, np.broadcast_to(self.velocity, x.shape).copy()), paused
+        return x, np.broadcast_to(self.velocity, x.shape).copy()
 
     def active(self, t: float) -> bool:
         return self.start <= t <= self.end
@@ -146,7 +140,6 @@ class Sources:
         self.n_removed = 0
         self.n_out_of_domain = 0
         self.counts = qd.field(qd.i32, shape=2)
-        self.paused = False
         if len(sinks) > MAX_BOXES:
             raise ValueError(f"Sinks: at most {MAX_BOXES} sink boxes are supported")
         self.nbox = len(sinks)
@@ -181,13 +174,11 @@ class Sources:
 
     def emit(self, sim, t: float):
         f = sim.fluid
-        self.paused = False
         for e in self.emitters:
             if e.active(t):
                 _kernel_zone(f.n, f["x"], f["v"], vec3(*e.zone_center), mat3(e.R.T.tolist()),
                              vec3(*e.zone_half), vec3(*e.velocity))
-            layer, paused = e.due(t, self.capacity - f.n)
-            self.paused |= paused
+            layer = e.due(t, self.capacity - f.n)
             if layer is None:
                 continue
             x, v = layer

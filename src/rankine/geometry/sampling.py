@@ -94,14 +94,9 @@ def _drop_buried(mesh, pts: np.ndarray, spacing: float) -> np.ndarray:
     closed = [p for p in parts if p.is_watertight]
     if len(parts) < 2 or len(closed) < 1:
         return pts
-    import point_cloud_utils as pcu
-
     keep = np.ones(len(pts), dtype=bool)
     for part in closed:
-        sd, _, _ = pcu.signed_distance_to_mesh(np.ascontiguousarray(pts, dtype=np.float64),
-                                               np.ascontiguousarray(part.vertices, dtype=np.float64),
-                                               np.ascontiguousarray(part.faces, dtype=np.int32))
-        keep &= ~(sd < -0.25 * spacing)
+        keep &= ~(inside_mesh(pts, part.vertices, part.faces) < -0.25 * spacing)
     return pts[keep]
 
 

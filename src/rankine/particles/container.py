@@ -24,7 +24,7 @@ class FieldSpec:
     owner: str = "core"
     doc: str = ""
     unit: str = ""
-    initial: float = 0.0        # value of a persistent field for particles added later (emitters)
+    initial: float = 0.0        # value of every particle's field when allocated or appended (emitters)
 
 
 _DT = {"f32": qd.f32, "i32": qd.i32}
@@ -71,10 +71,14 @@ def _kernel_keep_order(n: qd.i32, keep: qd.template(), perm: qd.template()) -> q
 def _alloc(spec: FieldSpec, capacity: int):
     dt = _DT[spec.dtype]
     if spec.dim == 1:
-        return qd.field(dt, shape=capacity)
-    if spec.dim == 9:
-        return qd.Matrix.field(3, 3, dt, shape=capacity)
-    return qd.Vector.field(spec.dim, dt, shape=capacity)
+        field = qd.field(dt, shape=capacity)
+    elif spec.dim == 9:
+        field = qd.Matrix.field(3, 3, dt, shape=capacity)
+    else:
+        field = qd.Vector.field(spec.dim, dt, shape=capacity)
+    if spec.initial:
+        field.fill(spec.initial)
+    return field
 
 
 class ParticleSet:

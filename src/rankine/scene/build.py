@@ -133,8 +133,9 @@ def remove_fluid_in_bodies(loaded: LoadedScene, x, v, bx, meshes, r: float):
     return x[keep], v[keep], int((~keep).sum())
 
 
-def bodies_and_sources(loaded: LoadedScene, boundary, body_of, meshes, domain, n_fluid: int, material):
-    """The kinematic bodies (animated RigidBodies) and the emitters and sinks of a scene."""
+def bodies_and_sources(loaded: LoadedScene, boundary, body_of, meshes, domain, capacity: int, material):
+    """The kinematic bodies (animated RigidBodies) and the emitters and sinks of a scene; ``capacity``
+    is the most fluid particles alive at once (the initial fluid plus the emitter reserve)."""
     from ..boundary.rigid import KinematicBodies, Motion, MotionError
     from ..emit.sources import Emitter, Sources
 
@@ -146,11 +147,8 @@ def bodies_and_sources(loaded: LoadedScene, boundary, body_of, meshes, domain, n
         idx = np.nonzero(body_of == i)[0]
         if len(idx) == 0:
             continue
-        motion = Motion(rb.animation, rb.translation, f"RigidBodies.{i}.animation")
         try:
-            motion.pose(0.0)
-            for ph_start in motion.starts:
-                motion.pose(ph_start)
+            motion = Motion(rb.animation, rb.translation, f"RigidBodies.{i}.animation")
         except MotionError as exc:
             raise SceneError(f"{loaded.source}: {exc}") from None
         moving.append((i, int(idx[0]), len(idx), motion))
@@ -164,7 +162,6 @@ def bodies_and_sources(loaded: LoadedScene, boundary, body_of, meshes, domain, n
         except ValueError as exc:
             raise SceneError(f"{loaded.source}: {exc}") from None
     reuse = (material.emitterBoxMin, material.emitterBoxMax) if material.emitterReuseParticles else None
-    capacity = n_fluid + (material.maxEmitterParticles if emitters else 0)
     sources = Sources(emitters, scene.Sinks, reuse, domain, capacity)
     return bodies, sources
 
@@ -246,10 +243,10 @@ def build(loaded: LoadedScene | dict | str, overrides=None):
         lo, hi = default_domain(np.concatenate([x, *extra]), bx, r, cfg.gravitation)
     solver_cls = registry.get("pressure", cfg.simulationMethod)
     solver = solver_cls(getattr(cfg, solver_cls.block))
-    reserve = material.maxEmitterParticles if scene.Emitters else 0
+    capacity = len(x) + (material.maxEmitterParticles if scene.Emitters else 0)
     sim = Simulation(x=x, v=v, particle_radius=r, rho0=material.density0, gravity=cfg.gravitation,
                      boundary_points=bx, boundary_body=bbody, boundary_group=bgroup, solver=solver,
                      stages=stages_for(scene, material), config=cfg, domain=(lo, hi), meshes=meshes,
-                     sort_interval=cfg.sortInterval, scene=loaded, capacity=len(x) + reserve)
-    sim.bodies, sim.sources = bodies_and_sources(loaded, sim.boundary, bbody, meshes, (lo, hi), len(x), material)
+                     sort_interval=cfg.sortInterval, scene=loaded, capacity=capacity)
+    sim.bodies, sim.sources = bodies_and_sources(loaded, sim.boundary, bbody, meshes, (lo, hi), capacity, material)
     return sim

@@ -19,6 +19,8 @@ import math
 
 import numpy as np
 
+from .timestep import _kernel_max_speed
+
 SPEED_FACTOR = 5.0       # a speed 5x beyond anything the scene drives is a blow-up, not a splash
 DENSITY_FACTOR = 20.0    # an average compression 20x the tolerance means the solve has lost control
 MIN_DENSITY_LIMIT = 1.0  # % of rho0
@@ -31,14 +33,14 @@ class InstabilityError(RuntimeError):
 
 class StabilityMonitor:
     def __init__(self, sim, config):
-        self.config = config
         lo, hi = sim.domain
         g = np.asarray(sim.gravity, float)
         height = float(hi[int(np.argmax(np.abs(g)))] - lo[int(np.argmax(np.abs(g)))]) if np.any(g) else 0.0
         drive = [math.sqrt(2.0 * float(np.linalg.norm(g)) * height)]
         if sim.fluid.n:
             drive.append(float(np.linalg.norm(sim.velocities(), axis=1).max()))
-        self.drive = max(drive)
+        drive += [float(np.linalg.norm(e.velocity)) for e in (sim.sources.emitters if sim.sources else [])]
+        self.drive = max(drive)          # the animated bodies' speed is added per step (it changes)
         self.explicit_speed = getattr(config, "speedLimit", None)
         block = getattr(config, getattr(sim.solver, "block", ""), None)
         self.max_iterations = getattr(block, "maxIterations", None)
@@ -53,10 +55,7 @@ class StabilityMonitor:
     def speed_limit(self, sim) -> float:
         if self.explicit_speed is not None:
             return float(self.explicit_speed)
-        drive = max(self.drive, sim.bodies.max_speed,
-                    max((float(np.linalg.norm(e.velocity)) for e in (sim.sources.emitters if sim.sources else [])),
-                        default=0.0))
-        return SPEED_FACTOR * drive
+        return SPEED_FACTOR * max(self.drive, sim.bodies.max_speed)
 
     def _where(self, sim, i: int) -> str:
         x = sim.positions()[i]
@@ -76,7 +75,6 @@ class StabilityMonitor:
             bad = ~(np.isfinite(x).all(axis=1) & np.isfinite(v).all(axis=1))
             self._fail(sim, f"non-finite position or velocity in {int(bad.sum())} particles",
                        int(np.argmax(bad)) if bad.any() else None)
-        from .timestep import _kernel_max_speed
         fastest = float(_kernel_max_speed(f.n, f["v"], f["a"], 0.0))
         limit = self.speed_limit(sim)
         if limit > 0 and fastest > limit:

@@ -52,7 +52,7 @@ def _kernel_curl(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template()
 @qd.kernel
 def _kernel_curl_fresh(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), rho: qd.template(),
                        nbr: qd.template(), cnt: qd.template(), h: qd.f32, out: qd.template(), fresh: qd.template()):
-    # ALGORITHM.md section 2: an emitted particle's omega_prev is the curl of its velocity at its first step
+    # ALGORITHM.md section 2: omega_prev of a new particle (initial or emitted) is the curl of its velocity
     for i in range(n):
         if fresh[i] != 0:
             out[i] = curl(i, x, v, m, rho, nbr, cnt, h)
@@ -158,7 +158,8 @@ def enstrophy(sim, w: str) -> float:
 
 class VorticityRestoring:
     """The loop the Rankine refinement and the Liu 2021 refinement share, as a velocity-writing stage:
-    omega_prev starts as the curl of the initial velocity; each step R1 gives delta_omega, the
+    a particle's omega_prev starts as the curl of its velocity at its first step (the initial fluid at
+    step 0, emitted particles at theirs: the flag ``vorticity_fresh`` is 1 until then); each step R1 gives delta_omega, the
     subclass's ``refine(sim, dt)`` turns it into delta_u and adds it to v (returning the kinetic
     energy added), and R5 stores the curl of the refined velocity in omega_prev.
     Subclasses set ``name`` and ``nu`` and may override ``ideal_nu(dt)`` and ``declare``."""
@@ -168,7 +169,6 @@ class VorticityRestoring:
     eq2 = True
 
     def __init__(self):
-        self.initialised = False
         self.added = 0.0
         self.stats: dict = {}
 
@@ -176,7 +176,7 @@ class VorticityRestoring:
         fluid.add_field(FieldSpec("omega_prev", dim=3, persistent=True, export="vorticity", owner=self.name,
                                   unit="1/s", doc="curl of the refined velocity (R5), carried to the next step"))
         fluid.add_field(FieldSpec("vorticity_fresh", dtype="i32", persistent=True, owner=self.name, initial=1,
-                                  doc="1 for a particle emitted since the last step: omega_prev not yet set"))
+                                  doc="1 for a particle whose omega_prev is not set yet (initial or just emitted)"))
         fluid.add_field(FieldSpec("delta_omega", dim=3, export="delta_omega", owner=self.name, unit="1/s",
                                   doc="dissipated vorticity omega_ideal - omega_actual (R1)"))
         fluid.add_field(FieldSpec("delta_u", dim=3, export="delta_u", owner=self.name, unit="m/s",
@@ -186,10 +186,16 @@ class VorticityRestoring:
         """nu used in eq. 2."""
         return self.nu
 
+    def start_fresh(self, sim):
+        """omega_prev = curl of the current velocity for the particles flagged fresh."""
+        f, nb = sim.fluid, sim.neighbors
+        _kernel_curl_fresh(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, f["omega_prev"],
+                           f["vorticity_fresh"])
+
     def initialise(self, sim):
-        """omega_prev = curl of the current velocity (before the first refinement)."""
-        compute_curl(sim, "v", "omega_prev")
-        self.initialised = True
+        """omega_prev = curl of the current velocity for every particle (start the history now)."""
+        sim.fluid["vorticity_fresh"].fill(1)
+        self.start_fresh(sim)
 
     def dissipated(self, sim, dt: float):
         """R1 into the field delta_omega."""
@@ -199,12 +205,7 @@ class VorticityRestoring:
         raise NotImplementedError
 
     def apply(self, sim):
-        if not self.initialised:
-            self.initialise(sim)
-        elif sim.sources is not None and sim.sources.emitters:
-            f, nb = sim.fluid, sim.neighbors
-            _kernel_curl_fresh(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, f["omega_prev"],
-                               f["vorticity_fresh"])
+        self.start_fresh(sim)
         dt = sim.dt                      # the step just simulated (ALGORITHM.md 4c)
         self.dissipated(sim, dt)
         self.added = self.refine(sim, dt)
