@@ -188,6 +188,15 @@ class Sources:
             sim.next_id += k
             self.n_emitted += k
 
+    def state(self) -> dict:
+        return {"n_emitted": self.n_emitted, "n_removed": self.n_removed, "n_out_of_domain": self.n_out_of_domain,
+                "layers": [e.count for e in self.emitters]}
+
+    def load_state(self, s: dict):
+        self.n_emitted, self.n_removed, self.n_out_of_domain = s["n_emitted"], s["n_removed"], s["n_out_of_domain"]
+        for e, count in zip(self.emitters, s["layers"], strict=True):
+            e.count = int(count)
+
     def apply(self, sim, t: float):
         """After a step ending at time t: remove, then emit."""
         self.remove(sim)

@@ -7,12 +7,18 @@ OUT/frames/particles_NNNNN.vtu frame k = the state at the first step end with t 
 OUT/frames/bodies_NNNNN.vtu    the body meshes posed at frame k's time (only with animated bodies)
 OUT/boundary.vtu               the wall/obstacle meshes as placed (triangles)
 OUT/boundary_particles.vtu     the Akinci boundary samples with their volumes
+
+Every file is written under a temporary name and renamed into place when complete, so a run killed
+at any moment leaves each earlier file whole (and no half-written frame under a final name).
+stats.csv is appended and flushed row by row; a resumed run cuts it back to its checkpoint's step.
 """
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -22,17 +28,75 @@ from .ply import write_ply
 from .vtk import write_meshes_vtu, write_points_vtu
 
 
+@contextlib.contextmanager
+def atomic(path: Path):
+    """Yield a temporary path beside ``path``; rename it over ``path`` when the block succeeds."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def remove_partial(out: Path) -> None:
+    """Delete temporary files a killed run left behind."""
+    for p in list(Path(out).glob("*.tmp")) + list(Path(out).glob("*/*.tmp")):
+        p.unlink(missing_ok=True)
+
+
+def frame_index(path: Path) -> int | None:
+    """k of frames/particles_k.* or frames/bodies_k.vtu, else None."""
+    stem = Path(path).name.split(".")[0]
+    head, _, k = stem.rpartition("_")
+    return int(k) if head in ("particles", "bodies") and k.isdigit() else None
+
+
+def remove_frames_from(out: Path, first: int) -> None:
+    """Delete frames k >= first (a resumed run writes them again)."""
+    for p in (Path(out) / "frames").glob("*"):
+        k = frame_index(p)
+        if k is not None and k >= first:
+            p.unlink()
+
+
+def truncate_stats(out: Path, last_step: int) -> None:
+    """Keep stats.csv's header and its complete rows up to step ``last_step`` (a resumed run
+    appends the rest); a row cut short by a kill is dropped."""
+    path = Path(out) / "stats.csv"
+    if not path.exists():
+        return
+    lines = path.read_text().splitlines(keepends=True)
+    if not lines:
+        return
+    header, rows = lines[0], lines[1:]
+    ncol = len(header.split(","))
+    def step_of(row: str) -> int | None:
+        cells = row.split(",")
+        if not row.endswith("\n") or len(cells) != ncol or not cells[0].isdigit():
+            return None
+        return int(cells[0])
+
+    kept = [r for r in rows if (k := step_of(r)) is not None and k <= last_step]
+    with atomic(path) as tmp:
+        tmp.write_text(header + "".join(kept))
+
+
 def frame_arrays(sim) -> dict[str, np.ndarray]:
     f = sim.fluid
     return {spec.export: f.numpy(name) for name, spec in f.specs.items() if spec.export}
 
 
 class FrameWriter:
-    def __init__(self, out: Path, fps: float, vtk=True, bgeo=False, ply=False, attributes=("velocity", "density")):
+    def __init__(self, out: Path, fps: float, vtk=True, bgeo=False, ply=False, attributes=("velocity", "density"),
+                 next_frame: int | None = None):
         self.dir = Path(out) / "frames"
         self.fps = float(fps)
         self.vtk, self.bgeo, self.ply = vtk, bgeo, ply
         self.attributes = list(attributes)
+        self.resumed_frame = next_frame       # a resumed run's counter, from its checkpoint
         self.next_frame = 0
         self.written: list[Path] = []
 
@@ -43,19 +107,25 @@ class FrameWriter:
         x = sim.positions()
         stem = self.dir / f"particles_{k:05d}"
         if self.vtk:
-            write_points_vtu(stem.with_suffix(".vtu"), x, arrays)
+            with atomic(stem.with_suffix(".vtu")) as tmp:
+                write_points_vtu(tmp, x, arrays)
             self.written.append(stem.with_suffix(".vtu"))
         sub = {a: arrays[a] for a in self.attributes if a in arrays}
         if self.bgeo:
-            write_bgeo(stem.with_suffix(".bgeo"), x, sub)
+            with atomic(stem.with_suffix(".bgeo")) as tmp:
+                write_bgeo(tmp, x, sub)
         if self.ply:
-            write_ply(stem.with_suffix(".ply"), x, sub)
+            with atomic(stem.with_suffix(".ply")) as tmp:
+                write_ply(tmp, x, sub)
         if sim.bodies:
-            write_meshes_vtu(self.dir / f"bodies_{k:05d}.vtu", sim.bodies.posed_meshes(sim.t))
+            with atomic(self.dir / f"bodies_{k:05d}.vtu") as tmp:
+                write_meshes_vtu(tmp, sim.bodies.posed_meshes(sim.t))
         self.next_frame += 1
 
     def on_start(self, sim):
-        if sim.step_count == 0 and self.next_frame == 0:
+        if self.resumed_frame is not None:
+            self.next_frame = self.resumed_frame
+        elif sim.step_count == 0 and self.next_frame == 0:
             sim.refresh_density()
             self._write(sim)
         else:
@@ -95,17 +165,21 @@ def write_static(out: Path, sim) -> None:
     out.mkdir(parents=True, exist_ok=True)
     if sim.scene is not None:
         resolved = sim.scene.scene.model_dump(mode="json", by_alias=True)
-        (out / "scene.json").write_text(json.dumps(resolved, indent=2))
-    write_meshes_vtu(out / "boundary.vtu", sim.meshes)
+        with atomic(out / "scene.json") as tmp:
+            tmp.write_text(json.dumps(resolved, indent=2))
+    if sim.meshes:
+        with atomic(out / "boundary.vtu") as tmp:
+            write_meshes_vtu(tmp, sim.meshes)
     b = sim.boundary.set
     if b.n:
-        write_points_vtu(out / "boundary_particles.vtu", b.numpy("x"),
-                         {"volume": b.numpy("volume"), "body": b.numpy("body")})
+        with atomic(out / "boundary_particles.vtu") as tmp:
+            write_points_vtu(tmp, b.numpy("x"), {"volume": b.numpy("volume"), "body": b.numpy("body")})
 
 
-def standard_writers(out: Path, sim) -> list:
+def standard_writers(out: Path, sim, next_frame: int | None = None) -> list:
+    """stats.csv and frames (``next_frame``: the counter of a resumed run)."""
     cfg = sim.config
     attrs = [a.strip() for a in cfg.particleAttributes.split(";") if a.strip()]
     return [StatsWriter(out),
             FrameWriter(out, cfg.dataExportFPS, vtk=cfg.enableVTKExport, bgeo=cfg.enablePartioExport,
-                        ply=cfg.enablePLYExport, attributes=attrs)]
+                        ply=cfg.enablePLYExport, attributes=attrs, next_frame=next_frame)]

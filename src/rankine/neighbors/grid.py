@@ -5,7 +5,8 @@ are clamped into the border cells, which keeps the search exact (clamping is mon
 particles closer than h still land in adjacent cells) and only costs speed. Each step the fluid is
 counted into cells, a prefix sum gives cell ranges, and one pass over the 27 surrounding cells
 builds fixed-width neighbour lists (fluid-fluid and fluid-boundary, strict r < h, no self pair).
-Every solver pass then walks the lists instead of the ~200 candidates of the 27 cells.
+Every solver pass then walks the lists instead of the ~200 candidates of the 27 cells. Within a
+cell the particles are in index order (not the threads' order), so runs repeat bit for bit.
 Lists that overflow their width are widened and rebuilt automatically.
 """
 from __future__ import annotations
@@ -52,6 +53,20 @@ def _kernel_place(n: qd.i32, cell_of: qd.template(), slot: qd.template(), start:
                   order: qd.template()):
     for i in range(n):
         order[start[cell_of[i]] + slot[i]] = i
+
+
+@qd.kernel
+def _kernel_sort_cells(ncell: qd.i32, start: qd.template(), order: qd.template()):
+    # the atomic slots leave a cell's particles in thread order; insertion-sort each cell's few
+    # entries by index so the lists (and every sum over them) are the same in every run
+    for c in range(ncell):
+        for s in range(start[c] + 1, start[c + 1]):
+            key = order[s]
+            t = s - 1
+            while t >= start[c] and order[t] > key:
+                order[t + 1] = order[t]
+                t -= 1
+            order[t + 1] = key
 
 
 @qd.kernel
@@ -117,6 +132,7 @@ class UniformGrid:
         _kernel_count(n, x, lo, inv, dims, self.count, self.cell_of, self.slot)
         _kernel_scan(self.ncell, self.count, self.start)
         _kernel_place(n, self.cell_of, self.slot, self.start, self.order)
+        _kernel_sort_cells(self.ncell, self.start, self.order)
 
 
 class NeighborList:

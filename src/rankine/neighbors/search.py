@@ -10,16 +10,16 @@ class NeighborSearch:
         self.ff = NeighborList(capacity, 64)
         self.fb = NeighborList(capacity, 64)
         self.sort_interval = int(sort_interval)
-        self._steps = 0
+        self.steps = 0             # updates so far (the re-sort schedule; checkpointed)
 
     def update(self, fluid, boundary):
         """Re-sort the fluid by cell every sort_interval steps, then rebuild both lists."""
         n = fluid.n
         self.grid.build(n, fluid["x"])
-        if self._steps % self.sort_interval == 0:
+        if self.steps % self.sort_interval == 0:
             fluid.permute(self.grid.order)
             self.grid.build(n, fluid["x"])
-        self._steps += 1
+        self.steps += 1
         self.ff.build(n, fluid["x"], fluid["x"], self.grid, same=True)
         if boundary.n:
             self.fb.build(n, fluid["x"], boundary.set["x"], boundary.grid, same=False)

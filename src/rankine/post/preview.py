@@ -34,5 +34,5 @@ def write_preview(path: Path, sim, title: str = "") -> None:
     ax.set_ylabel("xyz"[b] + " [m]")
     ax.set_title(title or f"t = {sim.t:.3f} s, {sim.fluid.n} particles")
     fig.tight_layout()
-    fig.savefig(path)
+    fig.savefig(path, format="png")
     plt.close(fig)

@@ -23,6 +23,7 @@ from __future__ import annotations
 import quadrants as qd
 
 from ..kernels.cubic_spline import grad_w
+from ..kernels.reduce import fixed, from_fixed
 from ..particles.container import FieldSpec
 from ..registry import register
 from .density import apply_pressure, velocity_divergence
@@ -62,13 +63,14 @@ def _kernel_factor(n: qd.i32, x: qd.template(), m: qd.template(), nbr: qd.templa
 def _kernel_kappa(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), nbr: qd.template(),
                   cnt: qd.template(), xb: qd.template(), vb: qd.template(), vol: qd.template(), nbrb: qd.template(),
                   cntb: qd.template(), h: qd.f32, rho0: qd.f32, dt: qd.f32, rho: qd.template(), alpha: qd.template(),
-                  kappa: qd.template(), divergence: qd.i32, min_nbrs: qd.i32) -> qd.types.vector(2, qd.f32):
+                  kappa: qd.template(), divergence: qd.i32, min_nbrs: qd.i32) -> qd.types.vector(2, qd.i64):
     # e_i: the density error the current velocities make in one step, in kg/m^3
     #   density solve    [BK15] Alg. 3: e_i = max(rho_i + dt D rho_i/Dt - rho0, 0)
     #   divergence solve [BK15] Alg. 2: e_i = dt max(D rho_i/Dt, 0), 0 below min_nbrs neighbours
     # kappa_i = e_i alpha_i / dt^2 (for the divergence solve this is (1/dt) D rho_i/Dt alpha_i)
-    err = 0.0
-    worst = 0.0
+    # returns (sum e_i, max e_i) in fixed point (kernels/reduce.py: the same in every run)
+    err = qd.i64(0)
+    worst = qd.i64(0)
     for i in range(n):
         d = velocity_divergence(i, x, v, m, nbr, cnt, xb, vb, vol, nbrb, cntb, h, rho0)
         e = 0.0
@@ -78,8 +80,9 @@ def _kernel_kappa(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(
         else:
             e = qd.max(rho[i] + dt * d - rho0, 0.0)
         kappa[i] = e * alpha[i] / (dt * dt)
-        err += e
-        qd.atomic_max(worst, e)
+        ef = fixed(e)
+        err += ef
+        qd.atomic_max(worst, ef)
     return qd.Vector([err, worst])
 
 
@@ -130,7 +133,7 @@ class DFSPH(PressureSolver):
             s = _kernel_kappa(n, f["x"], f["v"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["v"], b["volume"], nb.fb.nbr,
                               nb.fb.cnt, sim.h, sim.rho0, dt, f["rho"], f["alpha"], f["kappa"], int(divergence),
                               MIN_NEIGHBORS_DIVERGENCE)
-            avg, worst = float(s[0]) / n, float(s[1])
+            avg, worst = from_fixed(s[0]) / n, from_fixed(s[1])
             if (avg <= eta and it >= min_it) or it >= max_it:
                 return it, avg, worst
             self._apply(sim, total)

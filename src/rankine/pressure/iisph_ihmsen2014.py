@@ -35,6 +35,7 @@ from __future__ import annotations
 import quadrants as qd
 
 from ..kernels.cubic_spline import grad_w
+from ..kernels.reduce import fixed, from_fixed
 from ..particles.container import FieldSpec
 from ..registry import register
 from .density import apply_pressure, velocity_divergence
@@ -100,10 +101,11 @@ def _kernel_jacobi(n: qd.i32, x: qd.template(), m: qd.template(), nbr: qd.templa
                    xb: qd.template(), vol: qd.template(), nbrb: qd.template(), cntb: qd.template(), h: qd.f32,
                    rho0: qd.f32, dt: qd.f32, rho: qd.template(), dii: qd.template(), aii: qd.template(),
                    rho_adv: qd.template(), dij_p: qd.template(), p: qd.template(), p_next: qd.template(),
-                   omega: qd.f32) -> qd.types.vector(2, qd.f32):
+                   omega: qd.f32) -> qd.types.vector(2, qd.i64):
+    # returns (sum e_i, max e_i) of the residuals in fixed point (kernels/reduce.py)
     dt2 = dt * dt
-    err = 0.0
-    worst = 0.0
+    err = qd.i64(0)
+    worst = qd.i64(0)
     for i in range(n):
         xi = x[i]
         pi = p[i]
@@ -126,8 +128,9 @@ def _kernel_jacobi(n: qd.i32, x: qd.template(), m: qd.template(), nbr: qd.templa
         if qd.abs(a) > EPS_AII * dt2:
             pn = qd.max((1.0 - omega) * pi + omega / a * (rho0 - rho_adv[i] - s), 0.0)
         p_next[i] = pn
-        err += e
-        qd.atomic_max(worst, e)
+        ef = fixed(e)
+        err += ef
+        qd.atomic_max(worst, ef)
     return qd.Vector([err, worst])
 
 
@@ -175,7 +178,7 @@ class IISPH(PressureSolver):
             s = _kernel_jacobi(n, f["x"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["volume"], nb.fb.nbr, nb.fb.cnt,
                                sim.h, sim.rho0, dt, f["rho"], f["iisph_dii"], f["iisph_aii"], f["iisph_rho_adv"],
                                f["iisph_dij_p"], p, p_next, OMEGA)
-            avg, worst = float(s[0]) / n, float(s[1])      # of p, the iterate before this update
+            avg, worst = from_fixed(s[0]) / n, from_fixed(s[1])      # of p, the iterate before this update
             if (avg <= eta and it >= self.p.minIterations) or it >= self.p.maxIterations:
                 break
             p, p_next = p_next, p

@@ -18,6 +18,7 @@ import math
 
 import quadrants as qd
 
+from ..kernels.reduce import fixed, from_fixed
 from ..particles.container import FieldSpec
 from ..registry import register
 from .density import apply_pressure
@@ -30,17 +31,17 @@ def sound_speed(stiffness: float, exponent: float, rho0: float) -> float:
 
 @qd.kernel
 def _kernel_tait(n: qd.i32, rho: qd.template(), rho0: qd.f32, k: qd.f32, gamma: qd.f32, p: qd.template(),
-                 kappa: qd.template()) -> qd.types.vector(2, qd.f32):
-    err = 0.0
-    worst = 0.0
+                 kappa: qd.template()) -> qd.types.vector(2, qd.i64):
+    err = qd.i64(0)
+    worst = qd.i64(0)
     for i in range(n):
         r = qd.max(rho[i], rho0)
         pi = k * (qd.pow(r / rho0, gamma) - 1.0)
         p[i] = pi
         kappa[i] = pi / (rho[i] * rho[i])
-        e = r - rho0
-        err += e
-        qd.atomic_max(worst, e)
+        ef = fixed(r - rho0)
+        err += ef
+        qd.atomic_max(worst, ef)
     return qd.Vector([err, worst])
 
 
@@ -61,8 +62,8 @@ class WCSPH(PressureSolver):
         s = _kernel_tait(f.n, f["rho"], sim.rho0, self.p.stiffness, self.p.exponent, f["p"], f["kappa"])
         apply_pressure(sim, f["kappa"])
         self.stats.update(pressure_iterations=0, divergence_iterations=0, divergence_error=0.0,
-                          density_error_avg=100.0 * float(s[0]) / f.n / sim.rho0,
-                          density_error_max=100.0 * float(s[1]) / sim.rho0)
+                          density_error_avg=100.0 * from_fixed(s[0]) / f.n / sim.rho0,
+                          density_error_max=100.0 * from_fixed(s[1]) / sim.rho0)
 
     def sound_speed(self, sim) -> float:
         return sound_speed(self.p.stiffness, self.p.exponent, sim.rho0)

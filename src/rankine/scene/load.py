@@ -24,8 +24,7 @@ class SceneError(ValueError):
 # SPlisHSPlasH keys that mean something there but nothing (yet) here; accepted without warning.
 KNOWN_IGNORED = {
     "Configuration": {"numberOfStepsPerRenderUpdate", "velocityUpdateMethod",
-                      "enableZSort", "enableRigidBodyExport", "enableRigidBodyVTKExport", "enableStateExport",
-                      "stateExportFPS", "renderWalls", "cameraPosition", "cameraLookat", "pause", "pauseAt",
+                      "enableZSort", "enableRigidBodyExport", "enableRigidBodyVTKExport", "renderWalls", "cameraPosition", "cameraLookat", "pause", "pauseAt",
                       "enableAsyncExport", "enableObjectSplitting", "sim2D"},
     "Materials": {"colorMapType", "colorField", "renderMinValue", "renderMaxValue", "surfaceTensionMethod",
                   "elasticityMethod", "dragMethod", "Standard viscosity", "vorticity", "viscosityOmega",
@@ -46,7 +45,7 @@ class LoadedScene:
     base_dir: Path
     source: str
     warnings: list[str] = field(default_factory=list)
-    raw: dict = field(default_factory=dict)
+    raw: dict = field(default_factory=dict)          # the JSON with the overrides applied
 
 
 def builtin_dir() -> Path:
@@ -312,10 +311,13 @@ def _rankine_stability(scene: Scene, m, i: int, warnings: list[str]):
                             "the stable 0.134 and limitDiffusion is false: the ideal vorticity can oscillate and grow")
 
 
-def load_scene(source: str | Path | dict, overrides: Iterable[str] | dict | None = None) -> LoadedScene:
-    """Load a scene from a file path, a built-in scene name or a dict, with overrides applied."""
+def load_scene(source: str | Path | dict, overrides: Iterable[str] | dict | None = None,
+               base_dir: str | Path | None = None, name: str | None = None) -> LoadedScene:
+    """Load a scene from a file path, a built-in scene name or a dict, with overrides applied.
+    For a dict, mesh paths are relative to ``base_dir`` (default: the working directory) and
+    messages call it ``name``."""
     if isinstance(source, dict):
-        data, base, name = copy.deepcopy(source), Path.cwd(), "<scene>"
+        data, base, name = copy.deepcopy(source), Path(base_dir or Path.cwd()), name or "<scene>"
     else:
         p = Path(source)
         builtins = builtin_scenes()

@@ -131,7 +131,9 @@ class Simulation:
         return next((s.vorticity_field for s in self.stages if hasattr(s, "vorticity_field")), None)
 
     def run(self, until: float | None = None, steps: int | None = None, callbacks: Iterable = ()) -> None:
-        """Step until simulated time ``until`` [s] or for ``steps`` steps, calling callbacks."""
+        """Step until simulated time ``until`` [s] or for ``steps`` steps, calling callbacks:
+        ``on_start(sim)``, ``on_step(sim, stats)`` after every step, ``on_error(sim, exc)`` when the
+        run stops with an exception (optional), ``on_end(sim)`` always, last."""
         if until is None and steps is None:
             raise ValueError("run() needs until= or steps=")
         callbacks = list(callbacks)
@@ -148,9 +150,51 @@ class Simulation:
                 done += 1
                 for cb in callbacks:
                     cb.on_step(self, st)
+        except BaseException as exc:
+            for cb in callbacks:
+                getattr(cb, "on_error", lambda s, e: None)(self, exc)
+            raise
         finally:
             for cb in callbacks:
                 getattr(cb, "on_end", lambda s: None)(self)
+
+    # -- state (checkpoints) -------------------------------------------------------------------
+    def state(self) -> tuple[dict[str, np.ndarray], dict]:
+        """Everything the next step depends on: every persistent fluid field (in internal order)
+        and the scalars of the run, its emitters and its stability monitor. The boundary is not
+        stored: static samples are rebuilt by build(), animated ones are posed in closed form at t."""
+        arrays = {f"fluid.{k}": a for k, a in self.fluid.state().items()}
+        meta = {"t": self.t, "dt": self.dt, "step_count": self.step_count, "next_id": self.next_id,
+                "n_fluid": self.fluid.n, "n_boundary": self.boundary.n, "sort_steps": self.neighbors.steps,
+                "sources": self.sources.state() if self.sources is not None else None,
+                "monitor": self.monitor.state() if self.monitor is not None else None}
+        return arrays, meta
+
+    def load_state(self, arrays: dict[str, np.ndarray], meta: dict) -> None:
+        """Continue from ``state()`` of a Simulation built from the same scene."""
+        want = {f"fluid.{k}" for k, s in self.fluid.specs.items() if s.persistent}
+        if set(arrays) != want:
+            missing, extra = sorted(want - set(arrays)), sorted(set(arrays) - want)
+            raise ValueError("the checkpoint does not fit this scene's methods"
+                             + (f"; it lacks {', '.join(missing)}" if missing else "")
+                             + (f"; it has {', '.join(extra)} the scene does not use" if extra else ""))
+        if meta["n_boundary"] != self.boundary.n:
+            raise ValueError(f"the checkpoint has {meta['n_boundary']} boundary samples, this scene builds "
+                             f"{self.boundary.n} (a mesh or the resolution changed)")
+        n = int(meta["n_fluid"])
+        if n > self.fluid.capacity:
+            raise ValueError(f"the checkpoint has {n} fluid particles, more than this scene's capacity "
+                             f"{self.fluid.capacity}")
+        self.fluid.resize(n)
+        for key, a in arrays.items():
+            self.fluid.set_numpy(key.split(".", 1)[1], a)
+        self.t, self.dt = float(meta["t"]), float(meta["dt"])
+        self.step_count, self.next_id = int(meta["step_count"]), int(meta["next_id"])
+        self.neighbors.steps = int(meta["sort_steps"])
+        if self.sources is not None and meta["sources"] is not None:
+            self.sources.load_state(meta["sources"])
+        self.monitor = StabilityMonitor.from_state(self, self.config, meta["monitor"]) if meta["monitor"] else None
+        self.bodies.move(self.t)
 
     def pair_args(self) -> tuple:
         """The leading arguments of a non-pressure pair kernel: n, fluid x v m rho, the fluid-fluid

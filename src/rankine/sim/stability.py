@@ -52,6 +52,16 @@ class StabilityMonitor:
         self.patience = int(getattr(config, "nonConvergedSteps", 25) or 0)
         self.unconverged = 0
 
+    def state(self) -> dict:
+        return {"drive": self.drive, "unconverged": self.unconverged}
+
+    @classmethod
+    def from_state(cls, sim, config, s: dict) -> "StabilityMonitor":
+        """The monitor of a resumed run: the speed bound of the original start, the streak so far."""
+        m = cls(sim, config)
+        m.drive, m.unconverged = float(s["drive"]), int(s["unconverged"])
+        return m
+
     def speed_limit(self, sim) -> float:
         if self.explicit_speed is not None:
             return float(self.explicit_speed)
