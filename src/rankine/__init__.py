@@ -9,6 +9,7 @@ Python API::
     sim.run(until=0.5, callbacks=[...])   # objects with on_start/on_step/on_end
     x, v = sim.positions(), sim.velocities()
     rankine.run_to_directory(scene, "out/dam", until=1.0)   # what `rankine run` does
+    rankine.resume("out/dam", until=2.0)                     # what `rankine resume` does
 """
 from __future__ import annotations
 
@@ -17,7 +18,8 @@ __version__ = "0.1.0"
 from .scene.build import build
 from .scene.load import LoadedScene, SceneError, builtin_scenes, load_scene
 from .sim.simulation import InstabilityError, Simulation
-from .api import run_to_directory
+from .api import resume, run_to_directory
+from .io.checkpoint import CheckpointError
 
 __all__ = ["build", "load_scene", "LoadedScene", "SceneError", "builtin_scenes", "Simulation",
-           "InstabilityError", "run_to_directory", "__version__"]
+           "InstabilityError", "CheckpointError", "run_to_directory", "resume", "__version__"]

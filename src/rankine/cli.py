@@ -6,7 +6,8 @@
   rankine scenes
 
 Exit codes: 0 success, 1 the simulation failed (instability), 2 bad input (scene, option, file),
-130 interrupted (SIGINT / SIGTERM: the run stops after the current step with a checkpoint).
+130 interrupted (SIGINT / SIGTERM: the run stops after the current step with a checkpoint),
+3 an internal error (a bug: one line, the traceback in a temporary log file).
 """
 from __future__ import annotations
 
@@ -25,6 +26,16 @@ class _UsageError(Exception):
     pass
 
 
+def _positive_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {n}")
+    return n
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="rankine", description="SPH fluid simulator with the Rankine-vortex turbulence refinement")
     sub = p.add_subparsers(dest="command", required=True)
@@ -34,7 +45,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--until", type=float, help="simulated end time [s] (default: Configuration.stopAt)")
     r.add_argument("--steps", type=int, help="number of steps to run")
     r.add_argument("--arch", choices=["cpu", "cuda"], default="cpu", help="compute backend (default cpu)")
-    r.add_argument("--threads", type=int, default=None, help="CPU threads (default: all cores)")
+    r.add_argument("--threads", type=_positive_int, default=None, help="CPU threads (default: all cores)")
     r.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scene key, e.g. Configuration.particleRadius=0.03 (repeatable)")
     r.add_argument("--resume", action="store_true", help="continue the run in OUT from its newest checkpoint")
@@ -48,7 +59,7 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--until", type=float, help="simulated end time [s] (default: the run's own)")
     c.add_argument("--steps", type=int, help="number of further steps (default: to the run's own end)")
     c.add_argument("--arch", choices=["cpu", "cuda"], default="cpu", help="compute backend (default cpu)")
-    c.add_argument("--threads", type=int, default=None, help="CPU threads (default: all cores)")
+    c.add_argument("--threads", type=_positive_int, default=None, help="CPU threads (default: all cores)")
     c.add_argument("--force", action="store_true", help="resume even if the checkpoint's scene hash differs")
     c.add_argument("--quiet", action="store_true", help="no progress bar")
     c.add_argument("--no-preview", action="store_true", help="skip preview.png")
@@ -214,6 +225,21 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("rankine: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:               # a bug: one line here, the traceback in a log file
+        log = _crash_log()
+        print(f"rankine: internal error: {type(exc).__name__}: {exc} (a bug; the details are in {log})", file=sys.stderr)
+        return 3
+
+
+def _crash_log() -> str:
+    import os
+    import tempfile
+    import traceback
+
+    fd, path = tempfile.mkstemp(prefix="rankine-crash-", suffix=".log")
+    with os.fdopen(fd, "w") as f:
+        f.write(" ".join(sys.argv) + "\n\n" + traceback.format_exc())
+    return path
 
 
 def main_entry():

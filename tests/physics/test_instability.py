@@ -47,10 +47,13 @@ def test_density_error_far_beyond_tolerance_stops_the_run():
 
 def test_blow_up_through_the_cli_saves_the_state_and_exits_1(tmp_path, capsys):
     """WCSPH at a fixed step 5x its acoustic limit explodes; the CLI stops it."""
+    from rankine.io import checkpoint
+
     out = tmp_path / "boom"
-    rc = main(["run", "dam_break", "-o", str(out), "--until", "1.0", "--quiet", "--no-preview",
-               "--set", "Configuration.particleRadius=0.04", "--set", "Configuration.simulationMethod=0",
-               "--set", "Configuration.cflMethod=0", "--set", "Configuration.timeStepSize=0.01"])
+    scene = ["dam_break", "-o", str(out), "--until", "1.0", "--quiet", "--no-preview",
+             "--set", "Configuration.particleRadius=0.04", "--set", "Configuration.simulationMethod=0",
+             "--set", "Configuration.cflMethod=0", "--set", "Configuration.checkpointInterval=0.02"]
+    rc = main(["run", *scene, "--set", "Configuration.timeStepSize=0.01"])
     err = capsys.readouterr().err
     assert rc == 1
     assert "simulation failed: step" in err and "worst particle id" in err and "failed_state.vtu" in err
@@ -60,3 +63,22 @@ def test_blow_up_through_the_cli_saves_the_state_and_exits_1(tmp_path, capsys):
     assert [int(r["step"]) for r in rows] == list(range(1, len(rows) + 1))   # complete up to the failure
     import meshio
     assert len(meshio.read(out / "frames" / "particles_00000.vtu").points) > 0
+    # the last good state is the newest checkpoint, from before the failing step, named in the message
+    meta = checkpoint.newest(out)[2]
+    assert meta["step_count"] < len(rows) and f"checkpoint at t = {meta['t']:.6g} s" in err
+
+
+def test_a_run_stopped_by_a_limit_resumes_from_its_last_good_state_with_the_limit_changed(tmp_path, capsys):
+    from rankine.io import checkpoint
+
+    out = tmp_path / "tight"
+    scene = ["dam_break", "-o", str(out), "--until", "0.3", "--quiet", "--no-preview",
+             "--set", "Configuration.particleRadius=0.04", "--set", "Configuration.checkpointInterval=0.02"]
+    assert main(["run", *scene, "--set", "Configuration.speedLimit=1.0"]) == 1
+    assert "above the limit 1 m/s" in capsys.readouterr().err
+    good = checkpoint.newest(out)[2]
+    # the limit does not change the physics: no --force needed, the scene hash is the same
+    assert main(["run", *scene, "--set", "Configuration.speedLimit=0", "--resume"]) == 0, capsys.readouterr().err
+    rows = list(csv.DictReader(open(out / "stats.csv")))
+    assert [int(r["step"]) for r in rows] == list(range(1, len(rows) + 1)) and float(rows[-1]["time"]) >= 0.3 - 1e-9
+    assert float(rows[good["step_count"]]["max_speed"]) > 1.0

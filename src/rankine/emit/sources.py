@@ -34,7 +34,7 @@ MAX_BOXES = 16
 
 
 class Emitter:
-    def __init__(self, block, r: float, h: float, where: str = "Emitters"):
+    def __init__(self, block, r: float, h: float, where: str = "Emitters", reserve: int | None = None):
         self.d = 2.0 * r
         R = rotation_matrix(block.rotationAxis, block.rotationAngle)
         self.R = R
@@ -46,6 +46,10 @@ class Emitter:
             width, height = int(math.floor(block.width)), int(math.floor(block.height))
         if width < 1 or (block.type == 0 and height < 1):
             raise ValueError(f"{where}: width and height must be at least one particle")
+        per_layer = width * (height if block.type == 0 else width)
+        if reserve is not None and per_layer > reserve:
+            raise ValueError(f"{where}: a layer of {per_layer:,} particles is more than the material's particle "
+                             f"reserve maxEmitterParticles ({reserve:,}); the emitter could never emit")
         self.x0 = np.asarray(block.translation, float)
         ax_h, ax_w = R[:, 1], R[:, 2]
         rows = height if block.type == 0 else width

@@ -13,7 +13,10 @@ from ..geometry.sampling import inside_mesh, lattice_box, lattice_in_mesh, rotat
 from .. import pressure  # noqa: F401  (registers the pressure solvers)
 from .load import LoadedScene, SceneError, load_scene
 
-MAX_PARTICLES = 50_000_000
+# Peak resident memory per fluid particle, measured: the stirring scene (1.48M fluid particles,
+# 0.44M boundary samples) peaks at 1.97 GB RSS (benchmarks/results_2026-12-14_cpu2_scenes.txt).
+BYTES_PER_PARTICLE = 1300
+BYTES_PER_SAMPLE = 200           # a boundary sample: 6 fields, its grid entry, mesh sampling
 # Akinci samples are placed this many particle radii behind a wall's surface (into the solid).
 # A lattice of spacing 2r whose first layer is r from a flat single-layer Akinci wall reaches rest
 # density when that layer is 2.2 r from the samples (the boundary sum equals the one missing
@@ -27,24 +30,66 @@ WALL_OFFSET_RADII = 1.2
 FLUID_CLEARANCE_RADII = 1.2
 
 
-def _check_count(est: float, r: float, where: str):
-    if est > MAX_PARTICLES:
-        raise SceneError(f"{where}: {est:,.0f} particles at particleRadius {r} m is more than "
-                         f"this machine can hold ({MAX_PARTICLES:,}); enlarge particleRadius")
+def available_memory() -> int:
+    """Bytes this process can still allocate: MemAvailable (Linux), else physical memory."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        import os
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return 1 << 40
+
+
+class MemoryBudget:
+    """Refuses, before anything is allocated, a scene whose particles would not fit in memory
+    (MemAvailable, or the environment's RANKINE_MEMORY_LIMIT_GB when smaller)."""
+
+    def __init__(self, loaded: LoadedScene, r: float):
+        import os
+
+        self.loaded, self.r = loaded, r
+        self.available = available_memory()
+        cap = os.environ.get("RANKINE_MEMORY_LIMIT_GB")
+        if cap:
+            try:
+                self.available = min(self.available, int(float(cap) * 2**30))
+            except ValueError:
+                raise SceneError(f"RANKINE_MEMORY_LIMIT_GB={cap!r} is not a number of GiB") from None
+        self.bytes = 0.0
+
+    def add(self, count: float, where: str, per: int = BYTES_PER_PARTICLE, what: str = "particles"):
+        if not np.isfinite(count):
+            raise SceneError(f"{self.loaded.source}: {where}: the particle count is not finite (check its size and "
+                             f"particleRadius {self.r} m)")
+        self.bytes += float(count) * per
+        if self.bytes > self.available:
+            raise SceneError(f"{self.loaded.source}: {where}: {count:,.0f} {what} at particleRadius {self.r} m; the "
+                             f"scene needs about {self.bytes / 2**30:,.3g} GiB of memory, {self.available / 2**30:,.3g} GiB "
+                             f"are available; enlarge particleRadius or shrink the scene")
 
 
 def _spin(x, v0, w, centre):
     return np.asarray(v0, float) + np.cross(np.asarray(w, float), x - centre)
 
 
-def fluid_particles(loaded: LoadedScene, r: float):
+def fluid_particles(loaded: LoadedScene, r: float, budget: MemoryBudget | None = None):
     """The lattice of every FluidBlock and the inside of every FluidModel mesh, with velocities."""
     scene = loaded.scene
+    budget = budget or MemoryBudget(loaded, r)
     xs, vs = [], []
     for i, b in enumerate(scene.FluidBlocks):
         s, t = np.asarray(b.scale, float), np.asarray(b.translation, float)
         lo, hi = np.asarray(b.start, float) * s + t, np.asarray(b.end, float) * s + t
-        _check_count(np.prod(np.maximum(np.floor((hi - lo) / (2 * r)), 1)), r, f"FluidBlocks.{i}")
+        if np.any(hi - lo <= 0):
+            raise SceneError(f"{loaded.source}: FluidBlocks.{i}: the block has no volume (start {b.start}, end {b.end}, "
+                             f"scale {b.scale})")
+        budget.add(np.prod(np.maximum(np.floor((hi - lo) / (2 * r)), 1)), f"FluidBlocks.{i}")
         x = lattice_box(lo, hi, 2 * r)
         xs.append(x)
         vs.append(_spin(x, b.initialVelocity, b.initialAngularVelocity, 0.5 * (lo + hi)))
@@ -58,7 +103,7 @@ def fluid_particles(loaded: LoadedScene, r: float):
         if not _watertight(v, f):
             raise SceneError(f"{where}: the mesh {fm.particleFile} is not closed (watertight), so its inside "
                              "is undefined; close it or use a FluidBlock")
-        _check_count(np.prod((v.max(axis=0) - v.min(axis=0)) / (2 * r)), r, f"FluidModels.{i}")
+        budget.add(np.prod((v.max(axis=0) - v.min(axis=0)) / (2 * r)), f"FluidModels.{i}")
         x = lattice_in_mesh(v, f, 2 * r, invert=fm.invert)
         if len(x) == 0:
             raise SceneError(f"{where}: no lattice site of spacing 2r = {2 * r:g} m lies inside the mesh; "
@@ -93,11 +138,15 @@ def body_mesh(loaded: LoadedScene, i: int, rb):
     return v, f
 
 
-def boundary_geometry(loaded: LoadedScene, r: float):
+def boundary_geometry(loaded: LoadedScene, r: float, budget: MemoryBudget | None = None):
     """Samples of every body (contiguous per body), their body index and volume group, the meshes."""
+    budget = budget or MemoryBudget(loaded, r)
     pts, body, group, meshes = [], [], [], []
     for i, rb in enumerate(loaded.scene.RigidBodies):
         v, f = body_mesh(loaded, i, rb)
+        tri = v[f]
+        area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum()
+        budget.add(area / (rb.samplingSpacing or r) ** 2, f"RigidBodies.{i}", BYTES_PER_SAMPLE, "boundary samples")
         offset = rb.boundaryOffset if rb.boundaryOffset is not None else (
             WALL_OFFSET_RADII * r if (rb.isWall or rb.mapInvert) else 0.0)
         # walls hold fluid inside (solid outside: move out); obstacles hold it outside (move in)
@@ -158,7 +207,7 @@ def bodies_and_sources(loaded: LoadedScene, boundary, body_of, meshes, domain, c
     emitters = []
     for i, e in enumerate(scene.Emitters):
         try:
-            emitters.append(Emitter(e, cfg.particleRadius, h, f"Emitters.{i}"))
+            emitters.append(Emitter(e, cfg.particleRadius, h, f"Emitters.{i}", material.maxEmitterParticles))
         except ValueError as exc:
             raise SceneError(f"{loaded.source}: {exc}") from None
     reuse = (material.emitterBoxMin, material.emitterBoxMax) if material.emitterReuseParticles else None
@@ -228,8 +277,11 @@ def build(loaded: LoadedScene | dict | str, overrides=None):
     cfg = scene.Configuration
     r = cfg.particleRadius
     material = scene.material(scene.fluid_id())
-    x, v = fluid_particles(loaded, r)
-    bx, bbody, bgroup, meshes = boundary_geometry(loaded, r)
+    budget = MemoryBudget(loaded, r)
+    if scene.Emitters:
+        budget.add(material.maxEmitterParticles, f"maxEmitterParticles of material {material.id!r}")
+    x, v = fluid_particles(loaded, r, budget)
+    bx, bbody, bgroup, meshes = boundary_geometry(loaded, r, budget)
     x, v, dropped = remove_fluid_in_bodies(loaded, x, v, bx, meshes, r)
     if dropped:
         loaded.warnings.append(f"{dropped} fluid particles inside a body or closer than {FLUID_CLEARANCE_RADII:g} r "
@@ -241,6 +293,8 @@ def build(loaded: LoadedScene | dict | str, overrides=None):
     else:
         extra = [np.asarray(e.translation, float)[None] for e in scene.Emitters]
         lo, hi = default_domain(np.concatenate([x, *extra]), bx, r, cfg.gravitation)
+    cells = np.prod(np.floor((hi - lo) / (4 * r)) + 1)
+    budget.add(2 * cells, "Configuration.domain (the search grid of the fluid and of the boundary)", 8, "grid cells")
     solver_cls = registry.get("pressure", cfg.simulationMethod)
     solver = solver_cls(getattr(cfg, solver_cls.block))
     capacity = len(x) + (material.maxEmitterParticles if scene.Emitters else 0)

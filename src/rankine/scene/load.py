@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import copy
 import json
+import re
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -56,15 +57,30 @@ def builtin_scenes() -> dict[str, Path]:
     return {p.stem: p for p in sorted(builtin_dir().glob("*.json"))}
 
 
+class _NonFinite(ValueError):
+    def __init__(self, token):
+        self.token = token
+
+
+def _no_constant(token):
+    raise _NonFinite(token)
+
+
 def read_json(path: Path) -> dict:
     try:
         text = Path(path).read_text()
     except OSError as exc:
         raise SceneError(f"{path}: cannot read scene file ({exc.strerror})") from None
     try:
-        data = json.loads(text)
+        data = json.loads(text, parse_constant=_no_constant)
     except json.JSONDecodeError as exc:
         raise SceneError(f"{path}: line {exc.lineno}, column {exc.colno}: not valid JSON ({exc.msg})") from None
+    except _NonFinite as exc:
+        pos = re.search(rf"(?<![\w\"]){re.escape(exc.token)}", text)
+        line = text.count("\n", 0, pos.start()) + 1 if pos else "?"
+        raise SceneError(f"{path}: line {line}: {exc.token} is not a number a scene may hold") from None
+    except RecursionError:
+        raise SceneError(f"{path}: nested too deeply to be a scene file") from None
     if not isinstance(data, dict):
         raise SceneError(f"{path}: a scene file must hold a JSON object, found {type(data).__name__}")
     return data
@@ -200,8 +216,8 @@ def _format_validation(exc: ValidationError, source: str) -> str:
         shown = "" if isinstance(found, (dict, list)) and len(json.dumps(found, default=str)) > 60 else f" (found {json.dumps(found, default=str)})"
         if e["type"] == "missing":
             shown = ""
-        lines.append(f"{source}: {loc}: {msg}{shown}")
-    return "\n".join(lines)
+        lines.append(f"{loc}: {msg}{shown}")
+    return f"{source}: " + "; ".join(lines)         # one line, every problem of the file
 
 
 def _unknown_keys(model, path: str, section: str, out: list[str]):

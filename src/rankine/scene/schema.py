@@ -34,7 +34,7 @@ def _method_name(value: Any, table: dict[int, str], key: str, extra: tuple[str, 
 
 
 class _Block(BaseModel):
-    model_config = ConfigDict(extra="allow", populate_by_name=True)
+    model_config = ConfigDict(extra="allow", populate_by_name=True, allow_inf_nan=False)
 
 
 class DensitySolveParams(_Block):
@@ -63,13 +63,13 @@ class WCSPHParams(_Block):
 
 class ConfigBlock(_Block):
     particleRadius: float = Field(0.025, gt=0, description="particle radius r [m]; spacing 2r, support 4r")
-    timeStepSize: float = Field(0.001, gt=0, description="(initial) time step [s]")
+    timeStepSize: float = Field(0.001, ge=1e-7, description="(initial) time step [s]")
     gravitation: Vec3 = Field(default_factory=lambda: [0.0, -9.81, 0.0], description="[m/s^2]")
     simulationMethod: str = Field("dfsph", description="pressure solver: 4 'dfsph', 3 'iisph', 0 'wcsph'")
     boundaryHandlingMethod: str = Field("volume_maps", description="0 'akinci2012' (the only one implemented)")
     cflMethod: Literal[0, 1, 2] = Field(1, description="0 fixed dt, 1 CFL, 2 CFL (iteration-based part not implemented)")
     cflFactor: float = Field(0.5, gt=0)
-    cflMinTimeStepSize: float = Field(0.0001, gt=0, description="[s]")
+    cflMinTimeStepSize: float = Field(0.0001, ge=1e-7, description="[s]")
     cflMaxTimeStepSize: float = Field(0.005, gt=0, description="[s]")
     stopAt: float = Field(-1.0, description="simulated end time [s]; -1 = until told (--until/--steps)")
     dataExportFPS: float = Field(25.0, gt=0, description="frames per simulated second")

@@ -1,0 +1,136 @@
+"""A run killed at a random moment (SIGKILL: no chance to clean up) or asked to stop (SIGTERM) leaves
+every earlier file whole; `rankine resume` then finishes it with the same final state, frames and
+stats rows as a run that was never interrupted. Output directories are protected (--force)."""
+import csv
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from functools import cache
+from pathlib import Path
+
+import meshio
+import numpy as np
+import pytest
+
+from rankine.io import checkpoint
+
+ARGS = ["dam_break", "--until", "0.6", "--quiet", "--no-preview", "--threads", "2",
+        "--set", "Configuration.particleRadius=0.03", "--set", "Configuration.checkpointInterval=0.05",
+        "--set", "Configuration.dataExportFPS=50"]
+
+
+def rankine(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "rankine.cli", *args], capture_output=True, text=True, **kw)
+
+
+def start(out: Path):
+    return subprocess.Popen([sys.executable, "-m", "rankine.cli", "run", ARGS[0], "-o", str(out), *ARGS[1:]],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def wait_for_checkpoint(proc, out: Path, timeout=120):
+    t0 = time.time()
+    while not checkpoint.listing(out):
+        assert proc.poll() is None, proc.communicate()
+        assert time.time() - t0 < timeout
+        time.sleep(0.05)
+
+
+@cache
+def reference(root: Path) -> Path:
+    out = root / "reference"
+    r = rankine("run", ARGS[0], "-o", str(out), *ARGS[1:])
+    assert r.returncode == 0, r.stderr
+    return out
+
+
+@pytest.fixture(scope="module")
+def ref(tmp_path_factory):
+    return reference(tmp_path_factory.mktemp("ref"))
+
+
+def rows(out):
+    with open(out / "stats.csv") as f:
+        return list(csv.DictReader(f))
+
+
+def same_as_reference(out, ref):
+    _, a, ma = checkpoint.newest(out)
+    _, b, mb = checkpoint.newest(ref)
+    assert ma["step_count"] == mb["step_count"] and ma["t"] == mb["t"]
+    assert all(np.array_equal(a[k], b[k]) for k in b)
+    ra, rb = rows(out), rows(ref)
+    assert [int(r["step"]) for r in ra] == list(range(1, len(rb) + 1))      # no step missing or twice
+    assert [(r["time"], r["dt"], r["pressure_iterations"]) for r in ra] == \
+        [(r["time"], r["dt"], r["pressure_iterations"]) for r in rb]
+    fa = sorted(p.name for p in (out / "frames").iterdir())
+    assert fa == sorted(p.name for p in (ref / "frames").iterdir())
+    last = fa[-1]
+    assert np.array_equal(meshio.read(out / "frames" / last).points, meshio.read(ref / "frames" / last).points)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_sigkill_at_a_random_moment_then_resume(seed, tmp_path, ref):
+    out = tmp_path / "run"
+    proc = start(out)
+    wait_for_checkpoint(proc, out)
+    time.sleep(random.Random(seed).uniform(0.0, 1.5))
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    # every file the killed run left under its final name reads back whole
+    for p in sorted((out / "frames").glob("*.vtu")):
+        assert len(meshio.read(p).points) > 0, p
+    killed = rows(out)
+    assert 0 < len(killed) < len(rows(ref))                              # it died mid-run
+    assert [int(r["step"]) for r in killed] == list(range(1, len(killed) + 1))
+    checkpoint.read(checkpoint.listing(out)[-1])
+    # the same command refuses to overwrite the unfinished run
+    again = rankine("run", ARGS[0], "-o", str(out), *ARGS[1:])
+    assert again.returncode == 2 and "unfinished run" in again.stderr and "rankine resume" in again.stderr
+    r = rankine("resume", str(out), "--quiet", "--no-preview", "--threads", "2")
+    assert r.returncode == 0, r.stderr
+    assert "Traceback" not in r.stderr
+    same_as_reference(out, ref)
+
+
+def test_sigterm_stops_after_a_step_with_a_checkpoint(tmp_path, ref):
+    out = tmp_path / "run"
+    proc = start(out)
+    wait_for_checkpoint(proc, out)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "SIGTERM" in err and f"rankine resume {out}" in err and "Traceback" not in err
+    meta = checkpoint.newest(out)[2]
+    assert meta["step_count"] == int(rows(out)[-1]["step"])     # checkpointed at the step it stopped after
+    r = rankine("resume", str(out), "--quiet", "--no-preview", "--threads", "2")
+    assert r.returncode == 0, r.stderr
+    same_as_reference(out, ref)
+
+
+def test_output_directory_of_another_scene_needs_force(tmp_path, ref):
+    other = ["--set", "Materials.0.viscosity=0.05"]
+    r = rankine("run", ARGS[0], "-o", str(ref), *ARGS[1:], *other, "--steps", "1")
+    assert r.returncode == 2 and "different scene" in r.stderr and "--force" in r.stderr
+    r = rankine("run", ARGS[0], "-o", str(ref), *ARGS[1:], *other, "--resume")
+    assert r.returncode == 2 and "different scene" in r.stderr
+    copy = tmp_path / "copy"
+    r = rankine("run", ARGS[0], "-o", str(copy), *ARGS[1:3], "--set", "Configuration.particleRadius=0.03", "--steps", "2")
+    assert r.returncode == 0
+    r = rankine("run", ARGS[0], "-o", str(copy), *ARGS[1:3], "--set", "Configuration.particleRadius=0.04",
+                "--steps", "2", "--force")
+    assert r.returncode == 0 and not list((copy / "frames").glob("particles_0000[2-9]*"))
+    assert rows(copy)[-1]["step"] == "2" and len(rows(copy)) == 2       # the old run's rows are gone
+    r = rankine("resume", str(tmp_path / "nothing"))
+    assert r.returncode == 2 and "run.json" in r.stderr
+
+
+def test_finished_run_of_the_same_scene_is_simply_rerun(tmp_path):
+    out = tmp_path / "run"
+    cmd = ["run", "dam_break", "-o", str(out), "--steps", "3", "--quiet", "--no-preview",
+           "--set", "Configuration.particleRadius=0.04"]
+    assert rankine(*cmd).returncode == 0
+    r = rankine(*cmd)
+    assert r.returncode == 0 and len(rows(out)) == 3
