@@ -3,6 +3,13 @@
   rankine run SCENE -o OUT [--until T] [--steps N] [--arch cpu|cuda] [--threads N]
               [--set KEY=VALUE]... [--resume] [--force] [--quiet] [--no-preview]
   rankine resume OUT [--until T] [--steps N] [--arch cpu|cuda] [--threads N] [--force] [--quiet] [--no-preview]
+  rankine surface OUT [--format ply|obj|vtk|vtu] [--frames A:B:S] [--smoothing-length L] [--cube-size C]
+                  [--iso I] [--smoothing-iters N] [--quiet]
+  rankine render OUT [--surface] [--color speed|vorticity|density] [--camera VIEW|X,Y,Z[:FX,FY,FZ]] [--fps N]
+                 [--size WxH] [--frames A:B:S] [--clim LO,HI] [-o DIR] [--no-movie] [--quiet]
+  rankine compare OUT_A OUT_B ... -o DIR [--times T1,T2,...] [--columns N] [--color C] [--camera VIEW] [--surface]
+  rankine sweep SCENE --vary KEY=V1,V2,... [--vary ...] -o DIR [--set KEY=VALUE]... [--until T] [--steps N]
+                [--scheduler ADDRESS] [--workers N] [--no-compare]
   rankine scenes
 
 Exit codes: 0 success, 1 the simulation failed (instability), 2 bad input (scene, option, file),
@@ -63,6 +70,47 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--force", action="store_true", help="resume even if the checkpoint's scene hash differs")
     c.add_argument("--quiet", action="store_true", help="no progress bar")
     c.add_argument("--no-preview", action="store_true", help="skip preview.png")
+    s = sub.add_parser("surface", help="surface meshes of a run's frames (splashsurf)")
+    s.add_argument("out", help="run directory")
+    s.add_argument("--format", default="ply", help="ply (default), obj, vtk or vtu")
+    s.add_argument("--frames", help="frame index or slice A:B:S (default all)")
+    s.add_argument("--smoothing-length", type=float, default=2.0, help="SPH smoothing length in particle radii (2.0)")
+    s.add_argument("--cube-size", type=float, default=0.5, help="marching-cubes cell in particle radii (0.5)")
+    s.add_argument("--iso", type=float, default=0.6, help="iso value of the colour field (0.6)")
+    s.add_argument("--smoothing-iters", type=int, default=25, help="weighted Laplacian mesh smoothing iterations (25)")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    d = sub.add_parser("render", help="pictures (PNG per frame) and a movie (MP4) of a run")
+    d.add_argument("out", help="run directory")
+    d.add_argument("--surface", action="store_true", help="draw the surface meshes (made when missing) instead of particles")
+    d.add_argument("--color", default="speed", help="speed (default), vorticity or density")
+    d.add_argument("--camera", help="iso (default), front, side, top, or X,Y,Z[:FX,FY,FZ] (position[:focal point], m)")
+    d.add_argument("--fps", type=float, help="movie frames per second (default: the run's dataExportFPS, real time)")
+    d.add_argument("--size", default="1280x720", help="picture size WxH in pixels (1280x720)")
+    d.add_argument("--frames", help="frame index or slice A:B:S (default all)")
+    d.add_argument("--clim", help="colour range LO,HI (default 0 .. the 99.5th percentile over the frames)")
+    d.add_argument("-o", "--output", help="directory of the pictures and movie (default OUT/render)")
+    d.add_argument("--no-movie", action="store_true", help="pictures only")
+    d.add_argument("--quiet", action="store_true", help="no progress bar")
+    m = sub.add_parser("compare", help="picture grid and energy plots of several runs")
+    m.add_argument("outs", nargs="+", help="run directories")
+    m.add_argument("-o", "--output", required=True, help="directory for grid.png, curves.png, summary.csv")
+    m.add_argument("--times", help="simulated times of the grid's columns, T1,T2,... [s] (default: evenly spaced)")
+    m.add_argument("--columns", type=_positive_int, default=4, help="number of times when --times is not given (4)")
+    m.add_argument("--color", default="speed", help="speed (default), vorticity or density")
+    m.add_argument("--camera", help="as for render")
+    m.add_argument("--surface", action="store_true", help="surfaces instead of particles")
+    w = sub.add_parser("sweep", help="run every combination of parameter values on Dask, then compare")
+    w.add_argument("scene", help="scene file or built-in scene name")
+    w.add_argument("--vary", action="append", default=[], metavar="KEY=V1,V2,...", required=True,
+                   help="a scene key and its values (repeatable: every combination is run)")
+    w.add_argument("-o", "--out", required=True, help="sweep directory (runs/, sweep.csv, compare/)")
+    w.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="an override for every run (repeatable)")
+    w.add_argument("--until", type=float, help="simulated end time [s] (default: Configuration.stopAt)")
+    w.add_argument("--steps", type=_positive_int, help="number of steps per run")
+    w.add_argument("--scheduler", help="address of an existing Dask scheduler (default: a local cluster)")
+    w.add_argument("--workers", type=_positive_int, help="local cluster workers (default: one per core, at most one per run)")
+    w.add_argument("--no-compare", action="store_true", help="skip the comparison")
     sub.add_parser("scenes", help="list the built-in scenes")
     return p
 
@@ -193,6 +241,74 @@ def _cmd_resume(a) -> int:
     return _finish(sim, a.out, t0)
 
 
+def _bar(a, what):
+    if a.quiet:
+        return None
+    from tqdm import tqdm
+
+    tty = sys.stderr.isatty()
+    return lambda items: tqdm(items, desc=what, unit="frame", file=sys.stderr, mininterval=0.1 if tty else 10.0)
+
+
+def _floats(text: str, n: int | None, what: str) -> list[float]:
+    try:
+        vals = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise _UsageError(f"{what} {text!r}: expected comma-separated numbers") from None
+    if n is not None and len(vals) != n:
+        raise _UsageError(f"{what} {text!r}: expected {n} numbers")
+    return vals
+
+
+def _cmd_surface(a) -> int:
+    from .post.surface import SurfaceParams, surface_run
+
+    params = SurfaceParams(a.smoothing_length, a.cube_size, a.iso, a.smoothing_iters)
+    if min(a.smoothing_length, a.cube_size, a.iso) <= 0 or a.smoothing_iters < 0:
+        raise _UsageError("--smoothing-length, --cube-size and --iso must be positive, --smoothing-iters >= 0")
+    paths = surface_run(a.out, a.format, a.frames, params, progress=_bar(a, "surface"))
+    print(f"rankine: {len(paths)} surface meshes in {paths[0].parent}" if paths else "rankine: no frames")
+    return 0
+
+
+def _cmd_render(a) -> int:
+    from .post.render import render_run
+
+    try:
+        w, h = (int(v) for v in a.size.lower().split("x"))
+    except ValueError:
+        raise _UsageError(f"--size {a.size!r}: expected WxH, e.g. 1280x720") from None
+    clim = tuple(_floats(a.clim, 2, "--clim")) if a.clim else None
+    if a.fps is not None and a.fps <= 0:
+        raise _UsageError("--fps must be positive")
+    pngs, mp4 = render_run(a.out, surface=a.surface, color=a.color, camera=a.camera, fps=a.fps, size=(w, h),
+                           frames=a.frames, outdir=a.output, movie=not a.no_movie, clim=clim,
+                           progress=_bar(a, "render"))
+    print(f"rankine: {len(pngs)} pictures in {pngs[0].parent}" + (f", movie {mp4}" if mp4 else ""))
+    return 0
+
+
+def _cmd_compare(a) -> int:
+    from .post.compare import compare
+
+    times = _floats(a.times, None, "--times") if a.times else None
+    paths = compare(a.outs, a.output, times=times, columns=a.columns, color=a.color, camera=a.camera,
+                    surface=a.surface)
+    print("rankine: " + ", ".join(str(p) for p in paths.values()))
+    return 0
+
+
+def _cmd_sweep(a) -> int:
+    from .post.sweep import sweep
+
+    table, results = sweep(a.scene, a.vary, a.out, sets=a.overrides, until=a.until, steps=a.steps,
+                           scheduler=a.scheduler, workers=a.workers, compare_runs=not a.no_compare)
+    failed = [v for v in table if results.get(v.out, (1,))[0] != 0]
+    print(f"rankine: sweep of {len(table)} runs, {len(table) - len(failed)} finished, {len(failed)} failed; "
+          f"table in {a.out}/sweep.csv")
+    return 1 if failed else 0
+
+
 def main(argv=None) -> int:
     from .api import OutputExistsError
     from .backend import BackendError
@@ -204,9 +320,9 @@ def main(argv=None) -> int:
         a = _parser().parse_args(argv)
         if a.command == "scenes":
             return _cmd_scenes()
-        if a.command == "resume":
-            return _cmd_resume(a)
-        return _cmd_run(a)
+        commands = {"resume": _cmd_resume, "surface": _cmd_surface, "render": _cmd_render,
+                    "compare": _cmd_compare, "sweep": _cmd_sweep, "run": _cmd_run}
+        return commands[a.command](a)
     except SystemExit as exc:          # --help
         return int(exc.code or 0)
     except _UsageError as exc:

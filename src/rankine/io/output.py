@@ -5,6 +5,8 @@ OUT/stats.csv                  one row per step (columns: Simulation.stats_colum
 OUT/frames/particles_NNNNN.vtu frame k = the state at the first step end with t >= k / dataExportFPS
                                (frame 0 = the initial state); .bgeo / .ply beside it when enabled
 OUT/frames/bodies_NNNNN.vtu    the body meshes posed at frame k's time (only with animated bodies)
+OUT/frames/particles.pvd       ParaView collection of the frames with their simulated times
+                               (bodies.pvd likewise)
 OUT/boundary.vtu               the wall/obstacle meshes as placed (triangles)
 OUT/boundary_particles.vtu     the Akinci boundary samples with their volumes
 
@@ -25,7 +27,7 @@ import numpy as np
 
 from .bgeo import write_bgeo
 from .ply import write_ply
-from .vtk import write_meshes_vtu, write_points_vtu
+from .vtk import read_pvd, write_meshes_vtu, write_points_vtu, write_pvd
 
 
 @contextlib.contextmanager
@@ -99,6 +101,12 @@ class FrameWriter:
         self.resumed_frame = next_frame       # a resumed run's counter, from its checkpoint
         self.next_frame = 0
         self.written: list[Path] = []
+        self.index: dict[str, list[tuple[float, str]]] = {"particles": [], "bodies": []}
+
+    def _record(self, kind: str, t: float, name: str):
+        self.index[kind].append((t, name))
+        with atomic(self.dir / f"{kind}.pvd") as tmp:
+            write_pvd(tmp, self.index[kind])
 
     def _write(self, sim):
         self.dir.mkdir(parents=True, exist_ok=True)
@@ -110,6 +118,7 @@ class FrameWriter:
             with atomic(stem.with_suffix(".vtu")) as tmp:
                 write_points_vtu(tmp, x, arrays)
             self.written.append(stem.with_suffix(".vtu"))
+            self._record("particles", sim.t, stem.with_suffix(".vtu").name)
         sub = {a: arrays[a] for a in self.attributes if a in arrays}
         if self.bgeo:
             with atomic(stem.with_suffix(".bgeo")) as tmp:
@@ -120,11 +129,15 @@ class FrameWriter:
         if sim.bodies:
             with atomic(self.dir / f"bodies_{k:05d}.vtu") as tmp:
                 write_meshes_vtu(tmp, sim.bodies.posed_meshes(sim.t))
+            self._record("bodies", sim.t, f"bodies_{k:05d}.vtu")
         self.next_frame += 1
 
     def on_start(self, sim):
         if self.resumed_frame is not None:
             self.next_frame = self.resumed_frame
+            for kind in self.index:
+                self.index[kind] = [(t, name) for t, name in read_pvd(self.dir / f"{kind}.pvd")
+                                    if (frame_index(name) or 0) < self.next_frame]
         elif sim.step_count == 0 and self.next_frame == 0:
             sim.refresh_density()
             self._write(sim)

@@ -1,5 +1,8 @@
-"""VTK XML unstructured grids (.vtu) through meshio: ParaView opens them directly."""
+"""VTK XML unstructured grids (.vtu) through meshio, and ParaView .pvd collections that give each
+frame its simulated time."""
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 
@@ -25,3 +28,21 @@ def write_meshes_vtu(path, meshes: list[tuple[np.ndarray, np.ndarray]]) -> None:
         body.append(np.full(len(v), k, np.int32)); off += len(v)
     meshio.Mesh(np.concatenate(pts), [("triangle", np.concatenate(tris))],
                 point_data={"body": np.concatenate(body)}).write(str(path), file_format="vtu", binary=True)
+
+
+def write_pvd(path, entries: list[tuple[float, str]]) -> None:
+    """A ParaView collection: (time [s], file name relative to the .pvd) per time step."""
+    rows = "\n".join(f'    <DataSet timestep="{t:.9g}" part="0" file="{name}"/>' for t, name in entries)
+    Path(path).write_text('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
+                          f"{rows}\n  </Collection>\n</VTKFile>\n")
+
+
+def read_pvd(path) -> list[tuple[float, str]]:
+    """The (time, file) entries of a .pvd written by write_pvd (or ParaView); [] if unreadable."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.parse(path).getroot()
+    except (OSError, ET.ParseError):
+        return []
+    return [(float(d.get("timestep", "nan")), d.get("file", "")) for d in root.iter("DataSet")]

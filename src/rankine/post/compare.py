@@ -1,0 +1,156 @@
+"""Side-by-side comparison of runs: ``rankine compare OUT_A OUT_B ... -o DIR``.
+
+DIR/grid.png    one row per run, one column per time (the frame nearest to it in each run), every
+                picture with the same camera and colour range, rows labelled by what differs
+                between the runs' scenes (e.g. "vorticityMethod=rankine, beta=0.2"), as in the
+                paper's Fig. 2
+DIR/curves.png  over simulated time, one line per run: kinetic energy [J], enstrophy [kg/s^2],
+                the energy the turbulence model added (cumulative) [J], pressure-solver iterations
+                per step and wall time per step [ms]
+DIR/summary.csv one row per run: its label, steps, final time, final kinetic energy and enstrophy,
+                total added energy, mean iterations and median ms per step
+"""
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .render import COLORS, FLUID_CMAP, Scene, color_range, draw, parse_camera, plotter
+from .rundir import RunDir, RunDirError, differences
+
+CURVES = [("kinetic_energy", "kinetic energy [J]", False), ("enstrophy", "enstrophy [kg/s^2]", False),
+          ("turbulence_energy", "energy added by the model, cumulative [J]", True),
+          ("pressure_iterations", "pressure iterations per step", False), ("step_ms", "wall time per step [ms]", False)]
+
+
+def _times(runs: list[RunDir], times: list[float] | None, columns: int) -> list[float]:
+    if times:
+        return list(times)
+    end = min(r.require_frames()[-1].time for r in runs)
+    start = max(r.require_frames()[0].time for r in runs)
+    if columns == 1:
+        return [end]
+    return list(np.linspace(start, end, columns))
+
+
+def grid(runs: list[RunDir], labels: list[str], path: Path, times=None, columns: int = 4, color: str = "speed",
+         camera: str | None = None, cell=(480, 320), surface: bool = False, progress=None) -> Path:
+    """The picture grid (rows: runs, columns: times)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ts = _times(runs, times, columns)
+    picks = [[r.nearest(t) for t in ts] for r in runs]
+    if surface:
+        from .surface import surface_run
+        for r, row in zip(runs, picks):
+            for fr in row:
+                surface_run(r.path, "ply", str(fr.index), skip_existing=True)
+    lo = min(color_range(r, row, color)[0] for r, row in zip(runs, picks))
+    hi = max(color_range(r, row, color)[1] for r, row in zip(runs, picks))
+    cam = parse_camera(camera, runs[0], cell[0] / cell[1])
+    pv, pl = plotter(cell)
+    images = []
+    try:
+        todo = [(r, fr) for r, row in zip(runs, picks) for fr in row]
+        for r, fr in (progress(todo) if progress else todo):
+            draw(pl, pv, Scene(r, fr, color, surface, (lo, hi), cam, annotate=False), cell)
+            images.append(pl.screenshot(return_img=True))
+    finally:
+        pl.close()
+    rows, cols = len(runs), len(ts)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.3 * rows + 0.4), squeeze=False)
+    for i in range(rows):
+        for j in range(cols):
+            ax = axes[i][j]
+            ax.imshow(images[i * cols + j])
+            ax.set_xticks([])
+            ax.set_yticks([])
+            for s in ax.spines.values():
+                s.set_visible(False)
+            ax.set_title(f"t = {picks[i][j].time:.3f} s", fontsize=8, loc="left")
+            if j == 0:
+                ax.set_ylabel(labels[i], fontsize=8)
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    import matplotlib.cm as cm
+    import matplotlib.colors as mcolors
+    bar_ax = fig.add_axes((0.3, 0.06, 0.4, 0.025))
+    fig.colorbar(cm.ScalarMappable(mcolors.Normalize(lo, hi), FLUID_CMAP), cax=bar_ax, orientation="horizontal",
+                 label=COLORS[color][1])
+    fig.savefig(path, dpi=110, format="png")
+    plt.close(fig)
+    return path
+
+
+def curves(runs: list[RunDir], labels: list[str], path: Path) -> Path:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(CURVES), 1, figsize=(8, 2.2 * len(CURVES)), sharex=True)
+    palette = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    top = {}
+    for k, (r, label) in enumerate(zip(runs, labels)):
+        st = r.stats()
+        if "time" not in st:
+            continue
+        for ax, (col, title, cumulative) in zip(axes, CURVES):
+            y = st.get(col)
+            if y is None or not np.any(np.isfinite(y)):
+                continue                      # e.g. no enstrophy without a model: no line, same colours
+            y = np.nancumsum(y) if cumulative else y
+            ax.plot(st["time"], y, label=label, lw=1.2, color=palette[k % len(palette)])
+            if col == "step_ms":              # the first steps compile kernels: keep them off the scale
+                top[col] = max(top.get(col, 0.0), 1.5 * float(np.nanpercentile(y, 98)))
+    for ax, (col, title, _) in zip(axes, CURVES):
+        ax.set_ylabel(title, fontsize=8)
+        ax.grid(alpha=0.3)
+        if col in top and top[col] > 0:
+            ax.set_ylim(0, top[col])
+    handles = [plt.Line2D([], [], color=palette[k % len(palette)], label=lab) for k, lab in enumerate(labels)]
+    axes[0].legend(handles=handles, fontsize=7, loc="best")
+    axes[-1].set_xlabel("simulated time [s]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110, format="png")
+    plt.close(fig)
+    return path
+
+
+def summary(runs: list[RunDir], labels: list[str], path: Path) -> Path:
+    cols = ["run", "label", "steps", "time", "kinetic_energy", "enstrophy", "added_energy", "mean_iterations",
+            "median_step_ms"]
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(cols)
+        for r, label in zip(runs, labels):
+            st = r.stats()
+            if "time" not in st or not len(st["time"]):
+                w.writerow([r.path, label] + [""] * (len(cols) - 2))
+                continue
+
+            def last(k):
+                return f"{st[k][-1]:.6g}" if k in st else ""
+            w.writerow([r.path, label, len(st["time"]), last("time"), last("kinetic_energy"), last("enstrophy"),
+                        f"{np.nansum(st.get('turbulence_energy', np.zeros(1))):.6g}",
+                        f"{np.nanmean(st.get('pressure_iterations', np.full(1, math.nan))):.3g}",
+                        f"{np.nanmedian(st.get('step_ms', np.full(1, math.nan))):.4g}"])
+    return path
+
+
+def compare(outs, dest, times=None, columns: int = 4, color: str = "speed", camera: str | None = None,
+            surface: bool = False, progress=None) -> dict[str, Path]:
+    """Write DIR/grid.png, DIR/curves.png and DIR/summary.csv for the run directories ``outs``."""
+    if not outs:
+        raise RunDirError("compare needs at least one run directory")
+    runs = [RunDir(o) for o in outs]
+    labels = differences(runs)
+    dest = Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    return {"grid": grid(runs, labels, dest / "grid.png", times, columns, color, camera, surface=surface,
+                         progress=progress),
+            "curves": curves(runs, labels, dest / "curves.png"),
+            "summary": summary(runs, labels, dest / "summary.csv")}
