@@ -8,7 +8,8 @@ os.environ.setdefault("RANKINE_KERNEL_CACHE", str(Path(__file__).resolve().paren
 
 from rankine import backend  # noqa: E402
 
-backend.init("cpu")
+# RANKINE_TEST_ARCH=cuda runs the tests on the GPU (benchmarks/gpu.sh does, for the physics tests)
+backend.init(os.environ.get("RANKINE_TEST_ARCH", "cpu"))
 
 DATA = Path(__file__).parent / "data"
 SHARED = Path(__file__).resolve().parents[2] / "shared"

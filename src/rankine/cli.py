@@ -8,6 +8,7 @@
   rankine render OUT [--surface] [--color speed|vorticity|density] [--camera VIEW|X,Y,Z[:FX,FY,FZ]] [--fps N]
                  [--size WxH] [--frames A:B:S] [--clim LO,HI] [-o DIR] [--no-movie] [--quiet]
   rankine compare OUT_A OUT_B ... -o DIR [--times T1,T2,...] [--columns N] [--color C] [--camera VIEW] [--surface]
+                  [--quiet]
   rankine sweep SCENE --vary KEY=V1,V2,... [--vary ...] -o DIR [--set KEY=VALUE]... [--until T] [--steps N]
                 [--scheduler ADDRESS] [--workers N] [--no-compare]
   rankine scenes
@@ -99,6 +100,7 @@ def _parser() -> argparse.ArgumentParser:
     m.add_argument("--color", default="speed", help="speed (default), vorticity or density")
     m.add_argument("--camera", help="as for render")
     m.add_argument("--surface", action="store_true", help="surfaces instead of particles")
+    m.add_argument("--quiet", action="store_true", help="no progress bar")
     w = sub.add_parser("sweep", help="run every combination of parameter values on Dask, then compare")
     w.add_argument("scene", help="scene file or built-in scene name")
     w.add_argument("--vary", action="append", default=[], metavar="KEY=V1,V2,...", required=True,
@@ -247,7 +249,8 @@ def _bar(a, what):
     from tqdm import tqdm
 
     tty = sys.stderr.isatty()
-    return lambda items: tqdm(items, desc=what, unit="frame", file=sys.stderr, mininterval=0.1 if tty else 10.0)
+    return lambda items: tqdm(items, desc=what, unit="picture" if what != "surface" else "frame", file=sys.stderr,
+                              mininterval=0.1 if tty else 10.0)
 
 
 def _floats(text: str, n: int | None, what: str) -> list[float]:
@@ -293,7 +296,7 @@ def _cmd_compare(a) -> int:
 
     times = _floats(a.times, None, "--times") if a.times else None
     paths = compare(a.outs, a.output, times=times, columns=a.columns, color=a.color, camera=a.camera,
-                    surface=a.surface)
+                    surface=a.surface, progress=_bar(a, "compare"))
     print("rankine: " + ", ".join(str(p) for p in paths.values()))
     return 0
 

@@ -6,7 +6,8 @@ DIR/grid.png    one row per run, one column per time (the frame nearest to it in
                 paper's Fig. 2
 DIR/curves.png  over simulated time, one line per run: kinetic energy [J], enstrophy [kg/s^2],
                 the energy the turbulence model added (cumulative) [J], pressure-solver iterations
-                per step and wall time per step [ms]
+                per step and wall time per step [ms] (these two as running means over 25 steps;
+                the y range of the step time leaves out the first steps' kernel compilation)
 DIR/summary.csv one row per run: its label, steps, final time, final kinetic energy and enstrophy,
                 total added energy, mean iterations and median ms per step
 """
@@ -21,9 +22,21 @@ import numpy as np
 from .render import COLORS, FLUID_CMAP, Scene, color_range, draw, parse_camera, plotter
 from .rundir import RunDir, RunDirError, differences
 
-CURVES = [("kinetic_energy", "kinetic energy [J]", False), ("enstrophy", "enstrophy [kg/s^2]", False),
-          ("turbulence_energy", "energy added by the model, cumulative [J]", True),
-          ("pressure_iterations", "pressure iterations per step", False), ("step_ms", "wall time per step [ms]", False)]
+CURVES = [("kinetic_energy", "kinetic energy [J]", None), ("enstrophy", "enstrophy [kg/s^2]", None),
+          ("turbulence_energy", "energy added by the model,\ncumulative [J]", "cumulative"),
+          ("pressure_iterations", "pressure iterations per step\n(mean of 25 steps)", "mean"),
+          ("step_ms", "wall time per step [ms]\n(mean of 25 steps)", "mean")]
+MEAN_STEPS = 25
+
+
+def _running_mean(y: np.ndarray, k: int) -> np.ndarray:
+    if len(y) < k:
+        return y
+    c = np.cumsum(np.insert(np.nan_to_num(y), 0, 0.0))
+    out = np.empty_like(y, dtype=float)
+    out[k - 1:] = (c[k:] - c[:-k]) / k
+    out[: k - 1] = c[1:k] / np.arange(1, k)
+    return out
 
 
 def _times(runs: list[RunDir], times: list[float] | None, columns: int) -> list[float]:
@@ -63,7 +76,8 @@ def grid(runs: list[RunDir], labels: list[str], path: Path, times=None, columns:
     finally:
         pl.close()
     rows, cols = len(runs), len(ts)
-    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.3 * rows + 0.4), squeeze=False)
+    height = 2.3 * rows + 0.9                    # 0.9 in at the bottom for the colour bar
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, height), squeeze=False)
     for i in range(rows):
         for j in range(cols):
             ax = axes[i][j]
@@ -74,11 +88,11 @@ def grid(runs: list[RunDir], labels: list[str], path: Path, times=None, columns:
                 s.set_visible(False)
             ax.set_title(f"t = {picks[i][j].time:.3f} s", fontsize=8, loc="left")
             if j == 0:
-                ax.set_ylabel(labels[i], fontsize=8)
-    fig.tight_layout(rect=(0, 0.1, 1, 1))
+                ax.set_ylabel(labels[i].replace(", ", "\n"), fontsize=8)
+    fig.tight_layout(rect=(0, 0.9 / height, 1, 1))
     import matplotlib.cm as cm
     import matplotlib.colors as mcolors
-    bar_ax = fig.add_axes((0.3, 0.06, 0.4, 0.025))
+    bar_ax = fig.add_axes((0.3, 0.5 / height, 0.4, 0.15 / height))
     fig.colorbar(cm.ScalarMappable(mcolors.Normalize(lo, hi), FLUID_CMAP), cax=bar_ax, orientation="horizontal",
                  label=COLORS[color][1])
     fig.savefig(path, dpi=110, format="png")
@@ -98,14 +112,14 @@ def curves(runs: list[RunDir], labels: list[str], path: Path) -> Path:
         st = r.stats()
         if "time" not in st:
             continue
-        for ax, (col, title, cumulative) in zip(axes, CURVES):
+        for ax, (col, title, how) in zip(axes, CURVES):
             y = st.get(col)
             if y is None or not np.any(np.isfinite(y)):
                 continue                      # e.g. no enstrophy without a model: no line, same colours
-            y = np.nancumsum(y) if cumulative else y
-            ax.plot(st["time"], y, label=label, lw=1.2, color=palette[k % len(palette)])
             if col == "step_ms":              # the first steps compile kernels: keep them off the scale
-                top[col] = max(top.get(col, 0.0), 1.5 * float(np.nanpercentile(y, 98)))
+                top[col] = max(top.get(col, 0.0), 1.5 * float(np.nanpercentile(y[len(y) // 10:], 95)))
+            y = np.nancumsum(y) if how == "cumulative" else _running_mean(y, MEAN_STEPS) if how == "mean" else y
+            ax.plot(st["time"], y, label=label, lw=1.2, color=palette[k % len(palette)])
     for ax, (col, title, _) in zip(axes, CURVES):
         ax.set_ylabel(title, fontsize=8)
         ax.grid(alpha=0.3)

@@ -75,16 +75,24 @@ def default_camera(lo, hi, gravity, view: str = "iso", aspect: float = 16 / 9) -
     if hi[a] - lo[a] < hi[b] - lo[b]:        # look across the long side
         a, b = b, a
     ea, eb = np.eye(3)[a], np.eye(3)[b]
-    direction = {"iso": 0.55 * ea + 0.6 * up + 1.0 * eb, "front": eb + 0.15 * up, "side": ea + 0.15 * up,
+    direction = {"iso": 0.5 * ea + 0.45 * up + 1.0 * eb, "front": eb + 0.15 * up, "side": ea + 0.15 * up,
                  "top": up + 1e-3 * eb}[view]
     direction /= np.linalg.norm(direction)
     center = 0.5 * (lo + hi)
-    radius = 0.5 * float(np.linalg.norm(hi - lo))
-    fov = math.radians(30.0)
-    fit = math.sin(fov / 2) * min(1.0, aspect)
-    dist = 0.95 * radius / fit          # the bounding sphere is loose for boxes
     cam_up = up if view != "top" else -eb
-    return Camera(center + dist * direction, center, cam_up)
+    # the nearest distance at which all eight corners of the box are inside the view
+    right = np.cross(-direction, cam_up)
+    right /= np.linalg.norm(right)
+    true_up = np.cross(right, -direction)
+    tan_v = math.tan(math.radians(30.0) / 2)
+    tan_h = tan_v * aspect
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]) - center
+    # fit into the upper 84 % of the picture: the colour bar has the bottom strip
+    dist = max(float(c @ direction + max(abs(c @ right) / tan_h, abs(c @ true_up) / (0.84 * tan_v)))
+               for c in corners)
+    dist *= 1.03
+    focal = center - true_up * (0.16 * dist * tan_v)
+    return Camera(focal + dist * direction, focal, cam_up)
 
 
 def parse_camera(spec: str | None, run: RunDir, aspect: float) -> Camera:
@@ -158,7 +166,7 @@ def draw(pl, pv, sc: Scene, size: tuple[int, int]):
             pl.add_mesh(mesh, color="#8a8a8a", smooth_shading=True)
     fluid = _fluid(pv, sc)
     bar = dict(title=COLORS[sc.color][1], n_labels=5, fmt="%.3g", color="black", vertical=False,
-               position_x=0.3, position_y=0.04, width=0.4, height=0.06)
+               position_x=0.3, position_y=0.015, width=0.4, height=0.07, title_font_size=14, label_font_size=12)
     if fluid.n_points:
         if sc.surface:
             pl.add_mesh(fluid, scalars="value", cmap=FLUID_CMAP, clim=sc.clim, smooth_shading=True,

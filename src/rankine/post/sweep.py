@@ -132,7 +132,7 @@ def sweep(scene: str, vary: list[str], dest, sets=(), until=None, steps=None, sc
         threads = 1
     else:
         n = workers or max(1, min(os.cpu_count() or 1, len(table)))
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0")
         client = Client(cluster)
         threads = max(1, (os.cpu_count() or 1) // n)
     print(f"rankine sweep: {len(table)} runs on {len(client.scheduler_info()['workers'])} Dask workers "
