@@ -10,7 +10,8 @@ viscosity 0.01) in their own subprocess with 2 threads. Prints one table: partic
 divergence solve), the density error, and rankine's stage breakdown. The density error is measured
 the same way in both, from the particles' SPH densities after the last step: the mean of
 max(rho - rho0, 0) in % of rho0 ("measured"); rankine's solver-reported average of its last step
-is shown beside it. SPlisHSPlasH is pysplishsplash 2.19 from PyPI; its import needs
+is shown beside it. Start-up is rankine's import, scene build and first step (kernels from the
+on-disk cache of an earlier run). SPlisHSPlasH is pysplishsplash 2.19 from PyPI; its import needs
 LD_PRELOAD=/lib/x86_64-linux-gnu/libGLdispatch.so.0.
 """
 from __future__ import annotations
@@ -48,7 +49,9 @@ def scene(r: float, box: str, solver: str) -> dict:
 
 
 RANKINE = r'''
-import json, sys, time, statistics, resource
+import time
+t_start = time.perf_counter()
+import json, sys, statistics, resource
 import numpy as np
 import rankine
 from rankine import backend
@@ -59,6 +62,8 @@ build_s = time.perf_counter() - t0
 ms, its, stages = [], [], {}
 for k in range(int(sys.argv[2])):
     st = sim.step()
+    if k == 0:
+        startup_s = time.perf_counter() - t_start     # import + build + first step (kernels from the cache)
     if k >= 5:
         ms.append(st["step_ms"]); its.append(st["pressure_iterations"] + st["divergence_iterations"])
         for key, v in st.items():
@@ -66,7 +71,7 @@ for k in range(int(sys.argv[2])):
                 stages.setdefault(key[3:], []).append(v)
 rho = sim.densities()
 print("RESULT", json.dumps({"n": sim.fluid.n, "nb": sim.boundary.n, "ms": statistics.median(ms),
-      "its": statistics.mean(its), "err": st["density_error_avg"], "build_s": build_s,
+      "its": statistics.mean(its), "err": st["density_error_avg"], "build_s": build_s, "startup_s": startup_s,
       "err_measured": float(100 * np.maximum(rho - sim.rho0, 0).mean() / sim.rho0),
       "stages": {k: statistics.median(v) for k, v in stages.items()},
       "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
@@ -138,14 +143,15 @@ def main():
             rows.append((solver, r, rk, sp))
             print(f"# {solver} r={r}: rankine {rk}\n# {solver} r={r}: splishsplash {sp}", flush=True)
     print("\n| scene | particles (fluid / boundary) | solver | rankine ms/step | SPlisHSPlasH ms/step | ratio | "
-          "iterations/step (rk / sph) | density err % measured (rk / sph) | rankine solver err % | RSS MB (rk / sph) |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "iterations/step (rk / sph) | density err % measured (rk / sph) | rankine solver err % | RSS MB (rk / sph) | "
+          "rankine start-up s |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for solver, r, rk, sp in rows:
         ratio = rk.get("ms", nan) / sp["ms"] if "ms" in sp and "ms" in rk else nan
         print(f"| dam break r={r} | {rk.get('n')} / {rk.get('nb')} | {solver.upper()} | {rk.get('ms', nan):.1f} | "
               f"{sp.get('ms', nan):.1f} | {ratio:.2f} | {rk.get('its', 0):.1f} / {sp.get('its') or nan:.1f} | "
               f"{rk.get('err_measured', nan):.3f} / {sp.get('err_measured', nan):.3f} | {rk.get('err', nan):.4f} | "
-              f"{rk.get('rss_mb', 0):.0f} / {sp.get('rss_mb', 0):.0f} |")
+              f"{rk.get('rss_mb', 0):.0f} / {sp.get('rss_mb', 0):.0f} | {rk.get('startup_s', nan):.1f} |")
     for solver, r, rk, sp in rows:
         if "stages" in rk:
             print(f"\nrankine {solver} stages at r={r} (median ms): "

@@ -107,10 +107,10 @@ def _kernel_zone(n: qd.i32, x: qd.template(), v: qd.template(), c: vec3, RT: mat
 @qd.kernel
 def _kernel_mark_keep(n: qd.i32, x: qd.template(), lo: vec3, hi: vec3, nbox: qd.i32, box_lo: qd.template(),
                       box_hi: qd.template(), keep_in: qd.i32, keep_lo: vec3, keep_hi: vec3,
-                      keep: qd.template(), counts: qd.template()):
-    """keep[i] = 0 for particles to remove; counts = (removed, of them outside the domain)."""
-    counts[0] = 0
-    counts[1] = 0
+                      keep: qd.template()) -> qd.types.vector(2, qd.i32):
+    """keep[i] = 0 for particles to remove; returns (removed, of them outside the domain)."""
+    removed = 0
+    outside = 0
     for i in range(n):
         p = x[i]
         k = 1
@@ -130,8 +130,9 @@ def _kernel_mark_keep(n: qd.i32, x: qd.template(), lo: vec3, hi: vec3, nbox: qd.
             if inside == 1:
                 k = 0
         keep[i] = k
-        qd.atomic_add(counts[0], 1 - k)
-        qd.atomic_add(counts[1], out)
+        removed += 1 - k                         # loop reductions: per thread, then combined
+        outside += out
+    return qd.Vector([removed, outside])
 
 
 class Sources:
@@ -143,7 +144,6 @@ class Sources:
         self.n_emitted = 0
         self.n_removed = 0
         self.n_out_of_domain = 0
-        self.counts = qd.field(qd.i32, shape=2)
         if len(sinks) > MAX_BOXES:
             raise ValueError(f"Sinks: at most {MAX_BOXES} sink boxes are supported")
         self.nbox = len(sinks)
@@ -166,10 +166,10 @@ class Sources:
             self.keep = qd.field(qd.i32, shape=f.capacity)
         lo, hi = self.domain
         rb = self.reuse_box
-        _kernel_mark_keep(f.n, f["x"], vec3(*lo), vec3(*hi), self.nbox, self.box_lo, self.box_hi,
-                          int(rb is not None), vec3(*(rb[0] if rb else lo)), vec3(*(rb[1] if rb else hi)),
-                          self.keep, self.counts)
-        removed, out = (int(c) for c in self.counts.to_numpy())
+        counts = _kernel_mark_keep(f.n, f["x"], vec3(*lo), vec3(*hi), self.nbox, self.box_lo, self.box_hi,
+                                   int(rb is not None), vec3(*(rb[0] if rb else lo)), vec3(*(rb[1] if rb else hi)),
+                                   self.keep)
+        removed, out = int(counts[0]), int(counts[1])
         if removed:
             f.compact(self.keep)
             self.n_removed += removed
