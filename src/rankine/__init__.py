@@ -13,6 +13,9 @@ Python API::
 """
 from __future__ import annotations
 
+import os as _os
+
+_os.environ.setdefault("ENABLE_QUADRANTS_HEADER_PRINT", "0")   # no quadrants banner on stdout
 __version__ = "0.1.0"
 
 from .scene.build import build

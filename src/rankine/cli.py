@@ -344,6 +344,10 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("rankine: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:                # `rankine scenes | head`: the reader left
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except Exception as exc:               # a bug: one line here, the traceback in a log file
         log = _crash_log()
         print(f"rankine: internal error: {type(exc).__name__}: {exc} (a bug; the details are in {log})", file=sys.stderr)
