@@ -77,7 +77,9 @@ def test_sigkill_at_a_random_moment_then_resume(seed, tmp_path, ref):
     out = tmp_path / "run"
     proc = start(out)
     wait_for_checkpoint(proc, out)
-    time.sleep(random.Random(seed).uniform(0.0, 1.5))
+    # a random moment within the first half of the stepping (the reference's, on this machine)
+    stepping = sum(float(r["step_ms"]) for r in rows(ref)) / 1e3
+    time.sleep(random.Random(seed).uniform(0.0, 0.5 * stepping))
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     # every file the killed run left under its final name reads back whole
