@@ -197,8 +197,22 @@ def _check_end(a):
         raise _UsageError("--steps must be positive")
 
 
-def _progress(a, until, steps):
-    return [] if a.quiet else [_Progress(until if steps is None else None, steps, sys.stderr)]
+class _NewWarnings:
+    """Prints the warnings the scene build added (fluid not generated, bodies without samples,
+    the checkpoint resumed from) once the run starts."""
+
+    def __init__(self, skip: int = 0):
+        self.skip = skip
+
+    def on_start(self, sim):
+        ws = getattr(sim.scene, "warnings", [])
+        for w in ws[self.skip:]:
+            print(f"rankine: warning: {w}", file=sys.stderr)
+        self.skip = len(ws)
+
+
+def _progress(a, until, steps, printed: int = 0):
+    return [_NewWarnings(printed)] + ([] if a.quiet else [_Progress(until if steps is None else None, steps, sys.stderr)])
 
 
 def _finish(sim, out, t0) -> int:
@@ -223,7 +237,8 @@ def _cmd_run(a) -> int:
     t0 = time.perf_counter()
     stop = StopOnSignal()
     with _Signals(stop):
-        sim = run_to_directory(loaded, a.out, until=until, steps=steps, callbacks=_progress(a, until, steps),
+        sim = run_to_directory(loaded, a.out, until=until, steps=steps,
+                               callbacks=_progress(a, until, steps, len(loaded.warnings)),
                                force=a.force, preview=not a.no_preview, resume=a.resume, stop=stop)
     return _finish(sim, a.out, t0)
 

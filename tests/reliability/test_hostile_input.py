@@ -14,6 +14,10 @@ from hypothesis import strategies as st
 from rankine import backend
 from rankine.cli import main
 
+# CI draws the same examples every run (a fuzz must not make CI pass or fail by chance);
+# RANKINE_FUZZ=random explores new ones (the way the tiny-obstacle crash below was found)
+FIXED_EXAMPLES = os.environ.get("RANKINE_FUZZ", "fixed") != "random"
+
 BASE = {
     "Configuration": {"particleRadius": 0.05, "timeStepSize": 0.005, "stopAt": 0.01},
     "Materials": [{"id": "Fluid", "density0": 1000.0, "viscosity": 0.01}],
@@ -117,7 +121,7 @@ def assert_clean(rc, err):
         assert "rankine: simulation failed: " in err, err
 
 
-@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=FIXED_EXAMPLES)
 @given(text=scenes(), overrides=sets)
 def test_fuzzed_scene_files_and_set_values_give_success_or_a_clean_error(workdir, text, overrides):
     path = workdir / "scene.json"
@@ -169,7 +173,7 @@ def typed_scenes(draw):
     return json.dumps(scene)
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=FIXED_EXAMPLES)
 @given(text=typed_scenes())
 def test_fuzzed_well_typed_scenes_run_or_stop_cleanly(workdir, text):
     path = workdir / "typed.json"
@@ -206,6 +210,19 @@ def test_each_hostile_scene_names_its_problem(case, workdir):
     rc, err = run_cli(["run", str(path), "-o", str(workdir / "h"), "--steps", "1", "--quiet", "--force"])
     assert rc == 2 and expected in err and "Traceback" not in err, err
     assert err.count("rankine: error:") == 1
+
+
+def test_an_obstacle_smaller_than_the_sample_spacing_runs(workdir):
+    """Found by the fuzz in CI: point-cloud-utils returns a scalar for a surface smaller than one
+    Poisson disk, which crashed the sampler; such a body now gets what samples fit (maybe none,
+    with a warning) and the run goes on."""
+    path = workdir / "tiny_body.json"
+    path.write_text(json.dumps({**BASE, "RigidBodies": [{"shape": "box", "translation": [0.3, 0.3, 0.3],
+                                                         "scale": [0.03125, 0.015625, 0.03125], "isWall": False}]}))
+    rc, err = run_cli(["run", str(path), "-o", str(workdir / "tiny"), "--steps", "2", "--quiet", "--no-preview",
+                       "--force"])
+    backend.reset()
+    assert rc == 0 and "Traceback" not in err and "internal error" not in err, err
 
 
 def test_broken_mesh_file_is_named(workdir):

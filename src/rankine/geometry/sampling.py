@@ -81,11 +81,22 @@ def _poisson(vertices, faces, radius: float) -> np.ndarray:
 
     v = np.ascontiguousarray(vertices, dtype=np.float64)
     f = np.ascontiguousarray(faces, dtype=np.int32)
+    tri = v[f]
+    areas = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    if areas.sum() <= 0:
+        return np.zeros((0, 3))
+    centre = (areas[:, None] * tri.mean(axis=1)).sum(axis=0, keepdims=True) / areas.sum()
+    # a patch much smaller than one Poisson disk crashes point-cloud-utils (segfault, measured at
+    # 1e-3 of the disk's area), one a little smaller makes it return a scalar: such a patch is one
+    # sample at its area-weighted centre
+    if areas.sum() < 0.05 * np.pi * radius ** 2:
+        return centre
     fi, bc = pcu.sample_mesh_poisson_disk(v, f, num_samples=-1, radius=float(radius),
                                           random_seed=POISSON_SEED)
-    if len(fi) == 0:
-        return np.zeros((0, 3))
-    return pcu.interpolate_barycentric_coords(f, fi, bc, v)
+    fi, bc = np.atleast_1d(fi), np.asarray(bc).reshape(-1, 3)
+    if fi.size == 0 or len(bc) != fi.size:
+        return centre
+    return np.asarray(pcu.interpolate_barycentric_coords(f, fi, bc, v)).reshape(-1, 3)
 
 
 def _drop_buried(mesh, pts: np.ndarray, spacing: float) -> np.ndarray:

@@ -152,6 +152,10 @@ def boundary_geometry(loaded: LoadedScene, r: float, budget: MemoryBudget | None
         # walls hold fluid inside (solid outside: move out); obstacles hold it outside (move in)
         vs = offset_surface(v, f, offset if (rb.isWall or rb.mapInvert) else -offset)
         p = sample_surface(vs, f, rb.samplingSpacing or r, rb.sampling)
+        if len(p) == 0:
+            loaded.warnings.append(f"RigidBodies.{i} got no boundary samples: it is smaller than the sample spacing "
+                                   f"{rb.samplingSpacing or r:g} m, so the fluid will not feel it (lower particleRadius "
+                                   "or enlarge the body)")
         pts.append(p)
         body.append(np.full(len(p), i))
         group.append(np.full(len(p), i + 1 if rb.animated else 0))

@@ -131,14 +131,15 @@ class Simulation:
         return next((s.vorticity_field for s in self.stages if hasattr(s, "vorticity_field")), None)
 
     def run(self, until: float | None = None, steps: int | None = None, callbacks: Iterable = ()) -> None:
-        """Step until simulated time ``until`` [s] or for ``steps`` steps, calling callbacks:
-        ``on_start(sim)``, ``on_step(sim, stats)`` after every step, ``on_error(sim, exc)`` when the
-        run stops with an exception (optional), ``on_end(sim)`` always, last."""
+        """Step until simulated time ``until`` [s] or for ``steps`` steps, calling the callbacks'
+        methods where they have them: ``on_start(sim)``, ``on_step(sim, stats)`` after every step,
+        ``on_error(sim, exc)`` when the run stops with an exception, ``on_end(sim)`` always, last."""
         if until is None and steps is None:
             raise ValueError("run() needs until= or steps=")
         callbacks = list(callbacks)
         for cb in callbacks:
             getattr(cb, "on_start", lambda s: None)(self)
+        stepping = [cb.on_step for cb in callbacks if hasattr(cb, "on_step")]
         done = 0
         try:
             while True:
@@ -148,8 +149,8 @@ class Simulation:
                     break
                 st = self.step()
                 done += 1
-                for cb in callbacks:
-                    cb.on_step(self, st)
+                for on_step in stepping:
+                    on_step(self, st)
         except BaseException as exc:
             for cb in callbacks:
                 getattr(cb, "on_error", lambda s, e: None)(self, exc)
