@@ -63,8 +63,8 @@ def grid(runs: list[RunDir], labels: list[str], path: Path, times=None, columns:
         for r, row in zip(runs, picks):
             for fr in row:
                 surface_run(r.path, "ply", str(fr.index), skip_existing=True)
-    lo = min(color_range(r, row, color)[0] for r, row in zip(runs, picks))
-    hi = max(color_range(r, row, color)[1] for r, row in zip(runs, picks))
+    ranges = [color_range(r, row, color) for r, row in zip(runs, picks)]     # reads each frame once
+    lo, hi = min(c[0] for c in ranges), max(c[1] for c in ranges)
     cam = parse_camera(camera, runs[0], cell[0] / cell[1])
     pv, pl = plotter(cell)
     images = []

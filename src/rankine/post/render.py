@@ -184,7 +184,7 @@ def draw(pl, pv, sc: Scene, size: tuple[int, int]):
         pl.camera.view_angle = sc.camera.view_angle
 
 
-def color_range(run: RunDir, frames: list[Frame], color: str, surface: bool = False) -> tuple[float, float]:
+def color_range(run: RunDir, frames: list[Frame], color: str) -> tuple[float, float]:
     """One range for a whole movie: from 0 (speed, vorticity) or the 1st percentile (density) to
     the 99.5th percentile over the frames."""
     hi, lo = [], []
@@ -225,7 +225,7 @@ def render_run(out, surface: bool = False, color: str = "speed", camera: str | N
         from .surface import surface_run
         surface_run(out, "ply", frames, progress=progress, skip_existing=True)
     cam = parse_camera(camera, run, size[0] / size[1])
-    clim = clim or color_range(run, chosen, color, surface)
+    clim = clim or color_range(run, chosen, color)
     dest = Path(outdir) if outdir else run.path / "render"
     dest.mkdir(parents=True, exist_ok=True)
     pv, pl = plotter(size)
