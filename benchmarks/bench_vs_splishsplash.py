@@ -1,12 +1,14 @@
 """Side-by-side: the same SPlisHSPlasH-format dam break in rankine and in SPlisHSPlasH.
 
 Usage: python benchmarks/bench_vs_splishsplash.py [--radii 0.01,0.0063] [--steps 100]
-                                                  [--solvers dfsph,iisph]
+                                                  [--solvers dfsph,iisph] [--repeat 1]
 
 Both run the same scene file (Akinci boundary particles, boundaryHandlingMethod 0; DFSPH
 (simulationMethod 4) or IISPH (3); fixed dt 2 ms; maxError 0.05 %, maxErrorV 0.1 %; standard
 viscosity 0.01) in their own subprocess with 2 threads. Prints one table: particles, ms per step
-(median over the steps after the first 5), ratio, pressure iterations per step (density +
+(median over the steps after the first 5; rankine's is the wall time of the whole Simulation.step
+call, stats included; with --repeat, the median over alternating runs), ratio, the ratio per
+particle (SPlisHSPlasH fills the same block with one particle fewer per axis), pressure iterations per step (density +
 divergence solve), the density error, and rankine's stage breakdown. The density error is measured
 the same way in both, from the particles' SPH densities after the last step: the mean of
 max(rho - rho0, 0) in % of rho0 ("measured"); rankine's solver-reported average of its last step
@@ -61,11 +63,13 @@ sim = rankine.build(sys.argv[1])
 build_s = time.perf_counter() - t0
 ms, its, stages = [], [], {}
 for k in range(int(sys.argv[2])):
+    t0 = time.perf_counter()
     st = sim.step()
+    wall = (time.perf_counter() - t0) * 1e3
     if k == 0:
         startup_s = time.perf_counter() - t_start     # import + build + first step (kernels from the cache)
     if k >= 5:
-        ms.append(st["step_ms"]); its.append(st["pressure_iterations"] + st["divergence_iterations"])
+        ms.append(wall); its.append(st["pressure_iterations"] + st["divergence_iterations"])
         for key, v in st.items():
             if key.startswith("ms_"):
                 stages.setdefault(key[3:], []).append(v)
@@ -103,7 +107,8 @@ def cb():
         rho0 = fm.getDensity0()
         n = fm.numActiveParticles()
         err = 100 * sum(max(fm.getDensity(i) - rho0, 0.0) for i in range(n)) / n / rho0
-        print("RESULT", json.dumps({"n": n, "ms": statistics.median(times[5:]), "err_measured": err,
+        nb = sum(sim.getBoundaryModel(k).numberOfParticles() for k in range(sim.numberOfBoundaryModels()))
+        print("RESULT", json.dumps({"n": n, "nb": nb, "ms": statistics.median(times[5:]), "err_measured": err,
               "its": statistics.mean(its[5:]) if its else None,
               "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}), flush=True)
         os._exit(0)          # pysplishsplash 2.19 segfaults in its teardown here
@@ -122,11 +127,26 @@ def _run(code, args, env):
     return {"error": (p.stderr or p.stdout).strip().splitlines()[-3:]}
 
 
+def _combine(runs):
+    """The first run's results with ms the median over the runs (and each run's ms kept), RSS the largest."""
+    ok = [r for r in runs if "ms" in r]
+    if not ok:
+        return runs[0]
+    out = dict(ok[0])
+    out["ms_runs"] = [r["ms"] for r in ok]
+    out["ms"] = statistics.median(out["ms_runs"])
+    out["rss_mb"] = max(r["rss_mb"] for r in ok)
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--radii", default="0.01,0.0063")
     ap.add_argument("--steps", type=int, default=100)
     ap.add_argument("--solvers", default="dfsph,iisph")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="run each pair this many times, alternating rankine and SPlisHSPlasH, and report the median "
+                         "of the runs' medians (this machine is shared: single runs vary by 20-30 %%)")
     a = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="rk_bench_"))
     shutil.copy(BOX, tmp / "UnitBox.obj")
@@ -137,25 +157,35 @@ def main():
         for r in [float(v) for v in a.radii.split(",")]:
             f = tmp / f"dambreak_{solver}_{r}.json"
             f.write_text(json.dumps(scene(r, str(tmp / "UnitBox.obj"), solver), indent=1))
-            rk = _run(RANKINE, [str(f), str(a.steps)], env)
-            sp = _run(SPLISH, [str(f), str(a.steps), str(tmp / "out")],
-                      dict(env, LD_PRELOAD="/lib/x86_64-linux-gnu/libGLdispatch.so.0"))
+            rks, sps = [], []
+            for _ in range(a.repeat):
+                rks.append(_run(RANKINE, [str(f), str(a.steps)], env))
+                sps.append(_run(SPLISH, [str(f), str(a.steps), str(tmp / "out")],
+                                dict(env, LD_PRELOAD="/lib/x86_64-linux-gnu/libGLdispatch.so.0")))
+                print(f"# {solver} r={r}: rankine {rks[-1]}\n# {solver} r={r}: splishsplash {sps[-1]}", flush=True)
+            rk, sp = _combine(rks), _combine(sps)
             rows.append((solver, r, rk, sp))
-            print(f"# {solver} r={r}: rankine {rk}\n# {solver} r={r}: splishsplash {sp}", flush=True)
-    print("\n| scene | particles (fluid / boundary) | solver | rankine ms/step | SPlisHSPlasH ms/step | ratio | "
+    print("\n| scene | fluid particles (rk / sph) | boundary samples (rk / sph) | solver | rankine ms/step | "
+          "SPlisHSPlasH ms/step | ratio | ratio per particle | "
           "iterations/step (rk / sph) | density err % measured (rk / sph) | rankine solver err % | RSS MB (rk / sph) | "
           "rankine start-up s |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for solver, r, rk, sp in rows:
         ratio = rk.get("ms", nan) / sp["ms"] if "ms" in sp and "ms" in rk else nan
-        print(f"| dam break r={r} | {rk.get('n')} / {rk.get('nb')} | {solver.upper()} | {rk.get('ms', nan):.1f} | "
-              f"{sp.get('ms', nan):.1f} | {ratio:.2f} | {rk.get('its', 0):.1f} / {sp.get('its') or nan:.1f} | "
+        per = ratio * sp.get("n", nan) / rk.get("n", nan) if rk.get("n") else nan
+        print(f"| dam break r={r} | {rk.get('n')} / {sp.get('n')} | {rk.get('nb')} / {sp.get('nb')} | {solver.upper()} | "
+              f"{rk.get('ms', nan):.1f} | {sp.get('ms', nan):.1f} | {ratio:.2f} | {per:.2f} | "
+              f"{rk.get('its', 0):.1f} / {sp.get('its') or nan:.1f} | "
               f"{rk.get('err_measured', nan):.3f} / {sp.get('err_measured', nan):.3f} | {rk.get('err', nan):.4f} | "
               f"{rk.get('rss_mb', 0):.0f} / {sp.get('rss_mb', 0):.0f} | {rk.get('startup_s', nan):.1f} |")
     for solver, r, rk, sp in rows:
         if "stages" in rk:
             print(f"\nrankine {solver} stages at r={r} (median ms): "
                   + ", ".join(f"{k} {v:.1f}" for k, v in rk["stages"].items()))
+    if a.repeat > 1:
+        for solver, r, rk, sp in rows:
+            print(f"\nms per step of each run at {solver} r={r}: rankine {[round(v, 1) for v in rk.get('ms_runs', [])]}, "
+                  f"SPlisHSPlasH {[round(v, 1) for v in sp.get('ms_runs', [])]}")
     print(f"\nmachine: {os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}, OMP_NUM_THREADS=2 / quadrants 2 threads")
 
 

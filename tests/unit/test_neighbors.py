@@ -31,17 +31,17 @@ def test_fluid_fluid_and_fluid_boundary_lists_match_brute_force():
     xf, yf = _field(x), _field(y)
     gx = UniformGrid([0, 0, 0], [1, 1, 1], h, len(x)); gx.build(len(x), xf)
     gy = UniformGrid([0, 0, 0], [1, 1, 1], h, len(y)); gy.build(len(y), yf)
-    ff = NeighborList(len(x), 8)            # too narrow on purpose: must widen itself
-    ff.build(len(x), xf, xf, gx, same=True)
-    fb = NeighborList(len(x), 64)
-    fb.build(len(x), xf, yf, gy, same=False)
+    ff = NeighborList(len(x))               # starts with room for 16 pairs: must grow itself
+    ff.build(len(x), xf, gx, same=True)
+    fb = NeighborList(len(x))
+    fb.build(len(x), xf, gy, same=False)
     for lst, other, same in ((ff, x, True), (fb, y, False)):
         i, j = lst.numpy_pairs(len(x))
         got = set(zip(i.tolist(), j.tolist()))
         ref = _pairs_reference(x, other, h, same)
         d = np.linalg.norm(x[[a for a, _ in got ^ ref]] - other[[b for _, b in got ^ ref]], axis=1) if got ^ ref else []
         assert all(abs(v - h) < 1e-5 for v in d), f"{len(got ^ ref)} pairs differ away from r = h"
-    assert ff.width >= ff.max_count
+    assert ff.max_count == np.diff(ff.start.to_numpy()[: len(x) + 1]).max()
 
 
 def test_permute_moves_every_persistent_field_together():

@@ -23,13 +23,13 @@ from ..particles.container import FieldSpec, ParticleSet
 
 
 @qd.kernel
-def _kernel_volume(n: qd.i32, xb: qd.template(), group: qd.template(), nbr: qd.template(), cnt: qd.template(),
+def _kernel_volume(n: qd.i32, xb: qd.template(), group: qd.template(), nbr: qd.template(), off: qd.template(),
                    h: qd.f32, vol: qd.template()):
     # [AIA+12] eq. 4: V_b = 1 / sum_k W_bk over boundary samples of the same group (self term included)
     for b in range(n):
         s = w(0.0, h)
-        for k in range(cnt[b]):
-            j = nbr[b, k]
+        for k in range(off[b], off[b + 1]):
+            j = nbr[k]
             if group[j] == group[b]:
                 s += w((xb[b] - xb[j]).norm(), h)
         vol[b] = 1.0 / s
@@ -69,6 +69,6 @@ class Boundary:
             return
         x = self.set["x"]
         self.grid.build(self.n, x)
-        among = NeighborList(self.n, 64)          # boundary-boundary pairs, only needed here
-        among.build(self.n, x, x, self.grid, same=True)
-        _kernel_volume(self.n, x, self.set["group"], among.nbr, among.cnt, self.h, self.set["volume"])
+        among = NeighborList(self.n, gradients=False)   # boundary-boundary pairs, only needed here
+        among.build(self.n, x, self.grid, same=True)
+        _kernel_volume(self.n, x, self.set["group"], among.nbr, among.start, self.h, self.set["volume"])

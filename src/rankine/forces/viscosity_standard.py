@@ -10,35 +10,34 @@ from __future__ import annotations
 
 import quadrants as qd
 
-from ..kernels.cubic_spline import grad_w
-
 DIM = 3
 EPS_H2 = 0.01   # [Mon05] regulariser 0.01 h^2
 
 
 @qd.kernel
 def _kernel_viscosity(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), rho: qd.template(),
-                      nbr: qd.template(), cnt: qd.template(), xb: qd.template(), vb: qd.template(),
-                      vol: qd.template(), nbrb: qd.template(), cntb: qd.template(), h: qd.f32, rho0: qd.f32,
-                      nu: qd.f32, nu_b: qd.f32, a: qd.template()):
+                      nbr: qd.template(), off: qd.template(), gw: qd.template(), xb: qd.template(), vb: qd.template(),
+                      vol: qd.template(), nbrb: qd.template(), offb: qd.template(), gwb: qd.template(), h: qd.f32,
+                      rho0: qd.f32, nu: qd.f32, nu_b: qd.f32, a: qd.template()):
+    # gw, gwb: the lists' stored gradients gradW_ij, gradW_ib
     c = 2.0 * (DIM + 2.0)
     eps = EPS_H2 * h * h
     for i in range(n):
         xi = x[i]
         vi = v[i]
         acc = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(cnt[i]):
-            j = nbr[i, k]
+        for k in range(off[i], off[i + 1]):
+            j = nbr[k]
             d = xi - x[j]
             r2 = d.dot(d)
-            acc += (m[j] / rho[j]) * (vi - v[j]).dot(d) / (r2 + eps) * grad_w(d, qd.sqrt(r2), h)
+            acc += (m[j] / rho[j]) * (vi - v[j]).dot(d) / (r2 + eps) * gw[k]
         accb = qd.Vector([0.0, 0.0, 0.0])
         if nu_b > 0.0:
-            for k in range(cntb[i]):
-                b = nbrb[i, k]
+            for k in range(offb[i], offb[i + 1]):
+                b = nbrb[k]
                 d = xi - xb[b]
                 r2 = d.dot(d)
-                accb += (rho0 * vol[b] / rho[i]) * (vi - vb[b]).dot(d) / (r2 + eps) * grad_w(d, qd.sqrt(r2), h)
+                accb += (rho0 * vol[b] / rho[i]) * (vi - vb[b]).dot(d) / (r2 + eps) * gwb[k]
         a[i] += c * (nu * acc + nu_b * accb)
 
 
@@ -54,4 +53,6 @@ class StandardViscosity:
         pass
 
     def apply(self, sim):
-        _kernel_viscosity(*sim.pair_args(), self.nu, self.nu_b, sim.fluid["a"])
+        f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
+        _kernel_viscosity(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.start, nb.ff.grad, b["x"], b["v"],
+                          b["volume"], nb.fb.nbr, nb.fb.start, nb.fb.grad, sim.h, sim.rho0, self.nu, self.nu_b, f["a"])

@@ -13,19 +13,19 @@ from ..kernels.cubic_spline import w
 
 @qd.kernel
 def _kernel_xsph(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), rho: qd.template(),
-                 nbr: qd.template(), cnt: qd.template(), xb: qd.template(), vb: qd.template(), vol: qd.template(),
-                 nbrb: qd.template(), cntb: qd.template(), h: qd.f32, rho0: qd.f32, c: qd.f32, cb: qd.f32,
+                 nbr: qd.template(), off: qd.template(), xb: qd.template(), vb: qd.template(), vol: qd.template(),
+                 nbrb: qd.template(), offb: qd.template(), h: qd.f32, rho0: qd.f32, c: qd.f32, cb: qd.f32,
                  dt: qd.f32, a: qd.template()):
     for i in range(n):
         xi = x[i]
         vi = v[i]
         acc = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(cnt[i]):
-            j = nbr[i, k]
+        for k in range(off[i], off[i + 1]):
+            j = nbr[k]
             acc += c * (m[j] / rho[j]) * (v[j] - vi) * w((xi - x[j]).norm(), h)
         if cb > 0.0:
-            for k in range(cntb[i]):
-                b = nbrb[i, k]
+            for k in range(offb[i], offb[i + 1]):
+                b = nbrb[k]
                 acc += cb * (rho0 * vol[b] / rho[i]) * (vb[b] - vi) * w((xi - xb[b]).norm(), h)
         a[i] += acc / dt
 

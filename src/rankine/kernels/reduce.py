@@ -1,4 +1,4 @@
-"""Deterministic sums: per-particle errors accumulated in fixed point.
+"""Deterministic sums: per-particle errors accumulated in fixed point; prefix sums.
 
 A parallel float sum depends on the order the threads combine their partial sums, so two runs of
 one scene can differ in the last bit of a solver's average error, stop after a different number of
@@ -24,3 +24,48 @@ def fixed(e):
 
 def from_fixed(s) -> float:
     return float(s) / FIXED_SCALE
+
+
+SCAN_BLOCK = 256                 # entries per block of the two-level prefix sum
+
+
+@qd.kernel
+def _kernel_scan_blocks(n: qd.i32, cnt: qd.template(), out: qd.template(), block_sum: qd.template()):
+    # each block's own exclusive prefix sum, and its total
+    for b in range((n + SCAN_BLOCK - 1) // SCAN_BLOCK):
+        s = 0
+        for k in range(b * SCAN_BLOCK, qd.min((b + 1) * SCAN_BLOCK, n)):
+            out[k] = s
+            s += cnt[k]
+        block_sum[b] = s
+
+
+@qd.kernel
+def _kernel_scan_offsets(n: qd.i32, block_sum: qd.template(), out: qd.template()) -> qd.i32:
+    # the blocks' totals scanned in place (few: n / 256), then added to every entry
+    nb = (n + SCAN_BLOCK - 1) // SCAN_BLOCK
+    total = 0
+    qd.loop_config(serialize=True)
+    for b in range(nb):
+        s = block_sum[b]
+        block_sum[b] = total
+        total += s
+    for k in range(n):
+        out[k] += block_sum[k // SCAN_BLOCK]
+    out[n] = total
+    return total
+
+
+class ExclusiveScan:
+    """out[k] = cnt[0] + ... + cnt[k-1] for k <= n (out has n + 1 entries); returns the total.
+    Two levels (blocks of 256 in parallel, their totals serially), so it is parallel on the GPU too."""
+
+    def __init__(self):
+        self.block_sum = None
+
+    def __call__(self, cnt, out, n: int) -> int:
+        blocks = (int(n) + SCAN_BLOCK - 1) // SCAN_BLOCK
+        if self.block_sum is None or self.block_sum.shape[0] < max(blocks, 1):
+            self.block_sum = qd.field(qd.i32, shape=max(int(blocks * 1.25) + 4, 1))
+        _kernel_scan_blocks(n, cnt, out, self.block_sum)
+        return int(_kernel_scan_offsets(n, self.block_sum, out))

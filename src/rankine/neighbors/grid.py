@@ -3,16 +3,20 @@
 The grid has cell size h (the kernel support) over a fixed domain box; particles outside the box
 are clamped into the border cells, which keeps the search exact (clamping is monotone, so two
 particles closer than h still land in adjacent cells) and only costs speed. Each step the fluid is
-counted into cells, a prefix sum gives cell ranges, and one pass over the 27 surrounding cells
-builds fixed-width neighbour lists (fluid-fluid and fluid-boundary, strict r < h, no self pair).
-Every solver pass then walks the lists instead of the ~200 candidates of the 27 cells. Within a
-cell the particles are in index order (not the threads' order), so runs repeat bit for bit.
-Lists that overflow their width are widened and rebuilt automatically.
+counted into cells, a prefix sum gives cell ranges, and two walks over the 27 surrounding cells
+build compressed (CSR) neighbour lists (fluid-fluid and fluid-boundary, strict r < h, no self pair):
+the first counts, a prefix sum places each particle's run, the second fills it, with the kernel
+gradient of every pair. Every solver pass then walks the lists instead of the ~200 candidates of
+the 27 cells, and the pressure solves read the stored gradients instead of recomputing them.
+Within a cell the particles are in index order (not the threads' order), so runs repeat bit for bit.
 """
 from __future__ import annotations
 
 import numpy as np
 import quadrants as qd
+
+from ..kernels.cubic_spline import grad_w
+from ..kernels.reduce import ExclusiveScan
 
 vec3 = qd.types.vector(3, qd.f32)
 ivec3 = qd.types.vector(3, qd.i32)
@@ -41,14 +45,6 @@ def _kernel_count(n: qd.i32, x: qd.template(), lo: vec3, inv_cell: qd.f32, dims:
 
 
 @qd.kernel
-def _kernel_scan(ncell: qd.i32, count: qd.template(), start: qd.template()):
-    start[0] = 0
-    qd.loop_config(serialize=True)
-    for c in range(ncell):
-        start[c + 1] = start[c] + count[c]
-
-
-@qd.kernel
 def _kernel_place(n: qd.i32, cell_of: qd.template(), slot: qd.template(), start: qd.template(),
                   order: qd.template()):
     for i in range(n):
@@ -70,31 +66,50 @@ def _kernel_sort_cells(ncell: qd.i32, start: qd.template(), order: qd.template()
 
 
 @qd.kernel
-def _kernel_neighbor_list(n: qd.i32, x: qd.template(), y: qd.template(), same: qd.i32, h: qd.f32,
-                          lo: vec3, inv_cell: qd.f32, dims: ivec3, start: qd.template(),
-                          order: qd.template(), nbr: qd.template(), cnt: qd.template(),
-                          width: qd.i32) -> qd.i32:
-    """Neighbours of x[i] among y (same = 1: y is x, skip self); returns the largest count."""
+def _kernel_gather_sorted(n: qd.i32, x: qd.template(), order: qd.template(), xs: qd.template()):
+    for s in range(n):
+        xs[s] = x[order[s]]
+
+
+@qd.kernel
+def _kernel_walk(n: qd.i32, x: qd.template(), ys: qd.template(), same: qd.i32, h: qd.f32,
+                 lo: vec3, inv_cell: qd.f32, dims: ivec3, cstart: qd.template(), order: qd.template(),
+                 cnt: qd.template(), start: qd.template(), nbr: qd.template(), grad: qd.template(),
+                 mode: qd.template()) -> qd.i32:
+    """Walk the 27 cells around each x[i] over the grid's particles (ys: their positions in cell
+    order; same = 1: the grid holds x itself, skip self). mode 0: cnt[i] = number of neighbours
+    (r < h), returns the largest (branch-free: self is counted and taken off); mode 1: write their
+    indices from start[i] on; mode 2: also gradW(x_i - y_j)."""
     h2 = h * h
     most = 0
     for i in range(n):
         xi = x[i]
         c = _cell3(xi, lo, inv_cell, dims)
         k = 0
+        if qd.static(mode > 0):
+            k = start[i]
         for gx in range(qd.max(c[0] - 1, 0), qd.min(c[0] + 2, dims[0])):
             for gy in range(qd.max(c[1] - 1, 0), qd.min(c[1] + 2, dims[1])):
                 base = (gx * dims[1] + gy) * dims[2]
                 z0 = qd.max(c[2] - 1, 0)
                 z1 = qd.min(c[2] + 1, dims[2] - 1)
-                for s in range(start[base + z0], start[base + z1 + 1]):
-                    j = order[s]
-                    d = xi - y[j]
-                    if d.dot(d) < h2 and (same == 0 or j != i):
-                        if k < width:
-                            nbr[i, k] = j
-                        k += 1
-        cnt[i] = k
-        qd.atomic_max(most, k)
+                for s in range(cstart[base + z0], cstart[base + z1 + 1]):
+                    d = xi - ys[s]
+                    r2 = d.dot(d)
+                    if qd.static(mode == 0):
+                        k += qd.select(r2 < h2, 1, 0)
+                    else:
+                        if r2 < h2:
+                            j = order[s]
+                            if same == 0 or j != i:
+                                nbr[k] = j
+                                if qd.static(mode == 2):
+                                    grad[k] = grad_w(d, qd.sqrt(r2), h)
+                                k += 1
+        if qd.static(mode == 0):
+            k -= same
+            cnt[i] = k
+            qd.atomic_max(most, k)
     return most
 
 
@@ -113,10 +128,12 @@ class UniformGrid:
         self.ncell = int(np.prod(dims))
         self.count = qd.field(qd.i32, shape=self.ncell)
         self.start = qd.field(qd.i32, shape=self.ncell + 1)
+        self.scan = ExclusiveScan()
         self._alloc(capacity)
 
     def _alloc(self, capacity: int):
         self.capacity = max(int(capacity), 1)
+        self.sorted_x = qd.Vector.field(3, qd.f32, shape=self.capacity)   # positions in cell order
         self.cell_of = qd.field(qd.i32, shape=self.capacity)
         self.slot = qd.field(qd.i32, shape=self.capacity)
         self.order = qd.field(qd.i32, shape=self.capacity)
@@ -130,40 +147,63 @@ class UniformGrid:
             self._alloc(int(n * 1.5) + 16)
         lo, inv, dims = self.args
         _kernel_count(n, x, lo, inv, dims, self.count, self.cell_of, self.slot)
-        _kernel_scan(self.ncell, self.count, self.start)
+        self.scan(self.count, self.start, self.ncell)
         _kernel_place(n, self.cell_of, self.slot, self.start, self.order)
         _kernel_sort_cells(self.ncell, self.start, self.order)
+        _kernel_gather_sorted(n, x, self.order, self.sorted_x)
 
 
 class NeighborList:
-    """Fixed-width neighbour list of the first n particles of x among the particles of a grid."""
+    """Compressed neighbour list (CSR) of the first n particles of x among the particles of a grid.
 
-    def __init__(self, capacity: int, width: int):
-        self.width = int(width)
-        self._alloc(capacity)
+    The neighbours of particle i are nbr[start[i] .. start[i + 1]); with ``gradients`` the list
+    also holds grad[k] = gradW(x_i - y_nbr[k]) at the positions it was built from, which every pass
+    of a step's pressure solve reuses (positions do not change between the neighbour search and
+    the advection). Built in two walks over the 27 cells (count, prefix sum, fill); the pair
+    storage grows by a quarter when a build needs more.
+    """
 
-    def _alloc(self, capacity: int):
+    def __init__(self, capacity: int, gradients: bool = True):
+        self.gradients = bool(gradients)
+        self.scan = ExclusiveScan()
+        self.max_count = 0
+        self.pairs = 0
+        self._alloc_particles(capacity)
+        self._alloc_pairs(16)
+
+    def _alloc_particles(self, capacity: int):
         self.capacity = max(int(capacity), 1)
-        self.nbr = qd.field(qd.i32, shape=(self.capacity, self.width))
         self.cnt = qd.field(qd.i32, shape=self.capacity)
+        self.start = qd.field(qd.i32, shape=self.capacity + 1)
 
-    def build(self, n: int, x, y, grid: UniformGrid, same: bool):
+    def _alloc_pairs(self, pairs: int):
+        self.pair_capacity = max(int(pairs), 1)
+        self.nbr = qd.field(qd.i32, shape=self.pair_capacity)
+        self.grad = qd.Vector.field(3, qd.f32, shape=self.pair_capacity if self.gradients else 1)
+
+    def build(self, n: int, x, grid: UniformGrid, same: bool):
+        """Neighbours of x[0..n) among the particles the grid was built from (same: the grid holds x)."""
         if n > self.capacity:
-            self._alloc(int(n * 1.5) + 16)
+            self._alloc_particles(int(n * 1.25) + 16)
         lo, inv, dims = grid.args
-        most = _kernel_neighbor_list(n, x, y, int(same), grid.h, lo, inv, dims, grid.start, grid.order,
-                                     self.nbr, self.cnt, self.width)
-        if most > self.width:
-            self.width = int(most * 1.25) + 4
-            self._alloc(self.capacity)
-            _kernel_neighbor_list(n, x, y, int(same), grid.h, lo, inv, dims, grid.start, grid.order,
-                                  self.nbr, self.cnt, self.width)
-        self.max_count = int(most)
+        walk = (n, x, grid.sorted_x, int(same), grid.h, lo, inv, dims, grid.start, grid.order, self.cnt, self.start,
+                self.nbr)
+        self.max_count = int(_kernel_walk(*walk, self.grad, 0))
+        self.pairs = self.scan(self.cnt, self.start, n)
+        if self.pairs > self.pair_capacity:
+            self._alloc_pairs(int(self.pairs * 1.25) + 1024)
+            walk = walk[:-1] + (self.nbr,)
+        _kernel_walk(*walk, self.grad, 2 if self.gradients else 1)
+
+    def clear(self, n: int):
+        """No particle has neighbours (a scene without boundary samples)."""
+        self.start.fill(0)
+        self.cnt.fill(0)
+        self.max_count = self.pairs = 0
 
     def numpy_pairs(self, n: int):
         """(i, j) arrays of all listed pairs, for tests."""
-        nbr = self.nbr.to_numpy()[:n]
-        cnt = self.cnt.to_numpy()[:n]
-        i = np.repeat(np.arange(n), cnt)
-        j = np.concatenate([nbr[k, : cnt[k]] for k in range(n)]) if n else np.zeros(0, np.int32)
+        start = self.start.to_numpy()[: n + 1]
+        i = np.repeat(np.arange(n), np.diff(start))
+        j = self.nbr.to_numpy()[: start[-1]] if n else np.zeros(0, np.int32)
         return i, j

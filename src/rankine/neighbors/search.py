@@ -7,8 +7,8 @@ from .grid import NeighborList, UniformGrid
 class NeighborSearch:
     def __init__(self, lo, hi, h: float, capacity: int, sort_interval: int = 25):
         self.grid = UniformGrid(lo, hi, h, capacity)
-        self.ff = NeighborList(capacity, 64)
-        self.fb = NeighborList(capacity, 64)
+        self.ff = NeighborList(capacity)
+        self.fb = NeighborList(capacity)
         self.sort_interval = int(sort_interval)
         self.steps = 0             # updates so far (the re-sort schedule; checkpointed)
 
@@ -20,8 +20,8 @@ class NeighborSearch:
             fluid.permute(self.grid.order)
             self.grid.build(n, fluid["x"])
         self.steps += 1
-        self.ff.build(n, fluid["x"], fluid["x"], self.grid, same=True)
+        self.ff.build(n, fluid["x"], self.grid, same=True)
         if boundary.n:
-            self.fb.build(n, fluid["x"], boundary.set["x"], boundary.grid, same=False)
+            self.fb.build(n, fluid["x"], boundary.grid, same=False)
         else:
-            self.fb.cnt.fill(0)
+            self.fb.clear(n)

@@ -2,6 +2,7 @@
 
 * density summation   rho_i = sum_j m_j W_ij (self term included) + sum_b rho0 V_b W_ib   [AIA+12 eq. 6];
 * its rate of change  D rho_i/Dt = sum_j m_j (v_i - v_j).gradW_ij + sum_b rho0 V_b (v_i - v_b).gradW_ib;
+The gradient passes read the gradients the neighbour lists stored at this step's positions.
 * the symmetric pressure acceleration on kappa = p / rho^2,
   a_i = -sum_j m_j (kappa_i + kappa_j) gradW_ij - sum_b rho0 V_b kappa_i gradW_ib
   (boundary samples mirror kappa_i, counted once [AIA+12]), applied as v_i += dt a_i.
@@ -14,66 +15,60 @@ from ..kernels.cubic_spline import grad_w, w
 
 
 @qd.kernel
-def _kernel_density(n: qd.i32, x: qd.template(), m: qd.template(), nbr: qd.template(), cnt: qd.template(),
-                    xb: qd.template(), vol: qd.template(), nbrb: qd.template(), cntb: qd.template(),
+def _kernel_density(n: qd.i32, x: qd.template(), m: qd.template(), nbr: qd.template(), off: qd.template(),
+                    xb: qd.template(), vol: qd.template(), nbrb: qd.template(), offb: qd.template(),
                     h: qd.f32, rho0: qd.f32, rho: qd.template()):
     for i in range(n):
         xi = x[i]
         s = m[i] * w(0.0, h)
-        for k in range(cnt[i]):
-            j = nbr[i, k]
+        for k in range(off[i], off[i + 1]):
+            j = nbr[k]
             s += m[j] * w((xi - x[j]).norm(), h)
-        for k in range(cntb[i]):
-            b = nbrb[i, k]
+        for k in range(offb[i], offb[i + 1]):
+            b = nbrb[k]
             s += rho0 * vol[b] * w((xi - xb[b]).norm(), h)
         rho[i] = s
 
 
 def compute_density(sim):
     f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
-    _kernel_density(f.n, f["x"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["volume"], nb.fb.nbr, nb.fb.cnt,
+    _kernel_density(f.n, f["x"], f["m"], nb.ff.nbr, nb.ff.start, b["x"], b["volume"], nb.fb.nbr, nb.fb.start,
                     sim.h, sim.rho0, f["rho"])
 
 
 @qd.func
-def velocity_divergence(i, x, v, m, nbr, cnt, xb, vb, vol, nbrb, cntb, h: qd.f32, rho0: qd.f32):
-    """D rho_i / Dt = sum_j m_j (v_i - v_j) . gradW_ij + sum_b rho0 V_b (v_i - v_b) . gradW_ib"""
-    xi = x[i]
+def velocity_divergence(i, v, m, nbr, off, g, vb, vol, nbrb, offb, gb, rho0: qd.f32):
+    """D rho_i / Dt = sum_j m_j (v_i - v_j) . gradW_ij + sum_b rho0 V_b (v_i - v_b) . gradW_ib
+    (g, gb: the lists' stored gradients)"""
     vi = v[i]
     s = 0.0
-    for k in range(cnt[i]):
-        j = nbr[i, k]
-        d = xi - x[j]
-        s += m[j] * (vi - v[j]).dot(grad_w(d, d.norm(), h))
-    for k in range(cntb[i]):
-        b = nbrb[i, k]
-        d = xi - xb[b]
-        s += rho0 * vol[b] * (vi - vb[b]).dot(grad_w(d, d.norm(), h))
+    for k in range(off[i], off[i + 1]):
+        j = nbr[k]
+        s += m[j] * (vi - v[j]).dot(g[k])
+    for k in range(offb[i], offb[i + 1]):
+        b = nbrb[k]
+        s += rho0 * vol[b] * (vi - vb[b]).dot(gb[k])
     return s
 
 
 @qd.kernel
-def _kernel_pressure_velocity(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), nbr: qd.template(),
-                              cnt: qd.template(), xb: qd.template(), vol: qd.template(), nbrb: qd.template(),
-                              cntb: qd.template(), h: qd.f32, rho0: qd.f32, dt: qd.f32, kappa: qd.template()):
+def _kernel_pressure_velocity(n: qd.i32, v: qd.template(), m: qd.template(), nbr: qd.template(), off: qd.template(),
+                              g: qd.template(), vol: qd.template(), nbrb: qd.template(), offb: qd.template(),
+                              gb: qd.template(), rho0: qd.f32, dt: qd.f32, kappa: qd.template()):
     # v_i -= dt (sum_j m_j (k_i + k_j) gradW_ij + sum_b rho0 V_b k_i gradW_ib)   ([BK17] eqs. 10-11)
     for i in range(n):
-        xi = x[i]
         ki = kappa[i]
         acc = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(cnt[i]):
-            j = nbr[i, k]
-            d = xi - x[j]
-            acc += m[j] * (ki + kappa[j]) * grad_w(d, d.norm(), h)
-        for k in range(cntb[i]):
-            b = nbrb[i, k]
-            d = xi - xb[b]
-            acc += rho0 * vol[b] * ki * grad_w(d, d.norm(), h)
+        for k in range(off[i], off[i + 1]):
+            j = nbr[k]
+            acc += m[j] * (ki + kappa[j]) * g[k]
+        for k in range(offb[i], offb[i + 1]):
+            acc += rho0 * vol[nbrb[k]] * ki * gb[k]
         v[i] -= dt * acc
 
 
 def apply_pressure(sim, kappa):
     """v += dt a_p(kappa) for the field ``kappa`` = p / rho^2 (in the fluid set)."""
     f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
-    _kernel_pressure_velocity(f.n, f["x"], f["v"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["volume"], nb.fb.nbr,
-                              nb.fb.cnt, sim.h, sim.rho0, sim.dt, kappa)
+    _kernel_pressure_velocity(f.n, f["v"], f["m"], nb.ff.nbr, nb.ff.start, nb.ff.grad, b["volume"], nb.fb.nbr,
+                              nb.fb.start, nb.fb.grad, sim.rho0, sim.dt, kappa)

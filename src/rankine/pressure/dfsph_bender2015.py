@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import quadrants as qd
 
-from ..kernels.cubic_spline import grad_w
 from ..kernels.reduce import fixed, from_fixed
 from ..particles.container import FieldSpec
 from ..registry import register
@@ -34,24 +33,19 @@ WARM_START = 0.5                # [DF] warm start with half of the previous step
 
 
 @qd.kernel
-def _kernel_factor(n: qd.i32, x: qd.template(), m: qd.template(), nbr: qd.template(), cnt: qd.template(),
-                   xb: qd.template(), vol: qd.template(), nbrb: qd.template(), cntb: qd.template(),
-                   h: qd.f32, rho0: qd.f32, alpha: qd.template()):
+def _kernel_factor(n: qd.i32, m: qd.template(), nbr: qd.template(), off: qd.template(), gw: qd.template(),
+                   vol: qd.template(), nbrb: qd.template(), offb: qd.template(), gwb: qd.template(),
+                   rho0: qd.f32, alpha: qd.template()):
     # [BK17] eq. 9: alpha_i (mass form, rho_i folded into kappa = p / rho^2)
     for i in range(n):
-        xi = x[i]
         g = qd.Vector([0.0, 0.0, 0.0])
         s2 = 0.0
-        for k in range(cnt[i]):
-            j = nbr[i, k]
-            d = xi - x[j]
-            gj = m[j] * grad_w(d, d.norm(), h)
+        for k in range(off[i], off[i + 1]):
+            gj = m[nbr[k]] * gw[k]
             g += gj
             s2 += gj.dot(gj)
-        for k in range(cntb[i]):
-            b = nbrb[i, k]
-            d = xi - xb[b]
-            g += rho0 * vol[b] * grad_w(d, d.norm(), h)
+        for k in range(offb[i], offb[i + 1]):
+            g += rho0 * vol[nbrb[k]] * gwb[k]
         den = g.dot(g) + s2
         a = 0.0
         if den > 1.0e-12:
@@ -60,9 +54,9 @@ def _kernel_factor(n: qd.i32, x: qd.template(), m: qd.template(), nbr: qd.templa
 
 
 @qd.kernel
-def _kernel_kappa(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), nbr: qd.template(),
-                  cnt: qd.template(), xb: qd.template(), vb: qd.template(), vol: qd.template(), nbrb: qd.template(),
-                  cntb: qd.template(), h: qd.f32, rho0: qd.f32, dt: qd.f32, rho: qd.template(), alpha: qd.template(),
+def _kernel_kappa(n: qd.i32, v: qd.template(), m: qd.template(), nbr: qd.template(), off: qd.template(),
+                  gw: qd.template(), vb: qd.template(), vol: qd.template(), nbrb: qd.template(), offb: qd.template(),
+                  gwb: qd.template(), rho0: qd.f32, dt: qd.f32, rho: qd.template(), alpha: qd.template(),
                   kappa: qd.template(), divergence: qd.i32, min_nbrs: qd.i32) -> qd.types.vector(2, qd.i64):
     # e_i: the density error the current velocities make in one step, in kg/m^3
     #   density solve    [BK15] Alg. 3: e_i = max(rho_i + dt D rho_i/Dt - rho0, 0)
@@ -72,10 +66,10 @@ def _kernel_kappa(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(
     err = qd.i64(0)
     worst = qd.i64(0)
     for i in range(n):
-        d = velocity_divergence(i, x, v, m, nbr, cnt, xb, vb, vol, nbrb, cntb, h, rho0)
+        d = velocity_divergence(i, v, m, nbr, off, gw, vb, vol, nbrb, offb, gwb, rho0)
         e = 0.0
         if divergence:
-            if cnt[i] + cntb[i] >= min_nbrs:
+            if off[i + 1] - off[i] + offb[i + 1] - offb[i] >= min_nbrs:
                 e = dt * qd.max(d, 0.0)
         else:
             e = qd.max(rho[i] + dt * d - rho0, 0.0)
@@ -130,8 +124,8 @@ class DFSPH(PressureSolver):
         self._apply(sim, total)
         it = 0
         while True:
-            s = _kernel_kappa(n, f["x"], f["v"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["v"], b["volume"], nb.fb.nbr,
-                              nb.fb.cnt, sim.h, sim.rho0, dt, f["rho"], f["alpha"], f["kappa"], int(divergence),
+            s = _kernel_kappa(n, f["v"], f["m"], nb.ff.nbr, nb.ff.start, nb.ff.grad, b["v"], b["volume"], nb.fb.nbr,
+                              nb.fb.start, nb.fb.grad, sim.rho0, dt, f["rho"], f["alpha"], f["kappa"], int(divergence),
                               MIN_NEIGHBORS_DIVERGENCE)
             avg, worst = from_fixed(s[0]) / n, from_fixed(s[1])
             if (avg <= eta and it >= min_it) or it >= max_it:
@@ -145,8 +139,8 @@ class DFSPH(PressureSolver):
 
     def pre_forces(self, sim):
         f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
-        _kernel_factor(f.n, f["x"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["volume"], nb.fb.nbr, nb.fb.cnt,
-                       sim.h, sim.rho0, f["alpha"])
+        _kernel_factor(f.n, f["m"], nb.ff.nbr, nb.ff.start, nb.ff.grad, b["volume"], nb.fb.nbr, nb.fb.start,
+                       nb.fb.grad, sim.rho0, f["alpha"])
         self.stats["divergence_iterations"] = 0
         self.stats["divergence_error"] = 0.0
         if not self.p.enableDivergenceSolver or f.n == 0:

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import quadrants as qd
 
-from ..kernels.cubic_spline import grad_w
 from ..kernels.reduce import fixed, from_fixed
 from ..particles.container import FieldSpec
 from ..registry import register
@@ -47,58 +46,47 @@ EPS_AII = 1.0e-9     # a particle without neighbours has a_ii = 0 and no pressur
 
 
 @qd.kernel
-def _kernel_predict_advection(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), nbr: qd.template(),
-                              cnt: qd.template(), xb: qd.template(), vb: qd.template(), vol: qd.template(),
-                              nbrb: qd.template(), cntb: qd.template(), h: qd.f32, rho0: qd.f32, dt: qd.f32,
+def _kernel_predict_advection(n: qd.i32, v: qd.template(), m: qd.template(), nbr: qd.template(), off: qd.template(),
+                              gw: qd.template(), vb: qd.template(), vol: qd.template(), nbrb: qd.template(),
+                              offb: qd.template(), gwb: qd.template(), rho0: qd.f32, dt: qd.f32,
                               rho: qd.template(), dii: qd.template(), aii: qd.template(), rho_adv: qd.template(),
                               p: qd.template(), warm: qd.f32):
     dt2 = dt * dt
     for i in range(n):
-        xi = x[i]
         inv2 = 1.0 / (rho[i] * rho[i])
         d = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(cnt[i]):
-            j = nbr[i, k]
-            r = xi - x[j]
-            d -= dt2 * m[j] * inv2 * grad_w(r, r.norm(), h)
-        for k in range(cntb[i]):
-            b = nbrb[i, k]
-            r = xi - xb[b]
-            d -= dt2 * rho0 * vol[b] * inv2 * grad_w(r, r.norm(), h)
+        for k in range(off[i], off[i + 1]):
+            d -= dt2 * m[nbr[k]] * inv2 * gw[k]
+        for k in range(offb[i], offb[i + 1]):
+            d -= dt2 * rho0 * vol[nbrb[k]] * inv2 * gwb[k]
         a = 0.0
-        for k in range(cnt[i]):
-            j = nbr[i, k]
-            r = xi - x[j]
-            g = grad_w(r, r.norm(), h)
+        for k in range(off[i], off[i + 1]):
+            g = gw[k]
             dji = dt2 * m[i] * inv2 * g                     # -dt^2 m_i/rho_i^2 gradW_ji
-            a += m[j] * (d - dji).dot(g)
-        for k in range(cntb[i]):
-            b = nbrb[i, k]
-            r = xi - xb[b]
-            a += rho0 * vol[b] * d.dot(grad_w(r, r.norm(), h))
+            a += m[nbr[k]] * (d - dji).dot(g)
+        for k in range(offb[i], offb[i + 1]):
+            a += rho0 * vol[nbrb[k]] * d.dot(gwb[k])
         dii[i] = d
         aii[i] = a
-        rho_adv[i] = rho[i] + dt * velocity_divergence(i, x, v, m, nbr, cnt, xb, vb, vol, nbrb, cntb, h, rho0)
+        rho_adv[i] = rho[i] + dt * velocity_divergence(i, v, m, nbr, off, gw, vb, vol, nbrb, offb, gwb, rho0)
         p[i] = warm * p[i]
 
 
 @qd.kernel
-def _kernel_dij_p(n: qd.i32, x: qd.template(), m: qd.template(), nbr: qd.template(), cnt: qd.template(), h: qd.f32,
+def _kernel_dij_p(n: qd.i32, m: qd.template(), nbr: qd.template(), off: qd.template(), gw: qd.template(),
                   dt: qd.f32, rho: qd.template(), p: qd.template(), dij_p: qd.template()):
     dt2 = dt * dt
     for i in range(n):
-        xi = x[i]
         s = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(cnt[i]):
-            j = nbr[i, k]
-            r = xi - x[j]
-            s -= dt2 * m[j] * p[j] / (rho[j] * rho[j]) * grad_w(r, r.norm(), h)
+        for k in range(off[i], off[i + 1]):
+            j = nbr[k]
+            s -= dt2 * m[j] * p[j] / (rho[j] * rho[j]) * gw[k]
         dij_p[i] = s
 
 
 @qd.kernel
-def _kernel_jacobi(n: qd.i32, x: qd.template(), m: qd.template(), nbr: qd.template(), cnt: qd.template(),
-                   xb: qd.template(), vol: qd.template(), nbrb: qd.template(), cntb: qd.template(), h: qd.f32,
+def _kernel_jacobi(n: qd.i32, m: qd.template(), nbr: qd.template(), off: qd.template(), gw: qd.template(),
+                   vol: qd.template(), nbrb: qd.template(), offb: qd.template(), gwb: qd.template(),
                    rho0: qd.f32, dt: qd.f32, rho: qd.template(), dii: qd.template(), aii: qd.template(),
                    rho_adv: qd.template(), dij_p: qd.template(), p: qd.template(), p_next: qd.template(),
                    omega: qd.f32) -> qd.types.vector(2, qd.i64):
@@ -107,21 +95,17 @@ def _kernel_jacobi(n: qd.i32, x: qd.template(), m: qd.template(), nbr: qd.templa
     err = qd.i64(0)
     worst = qd.i64(0)
     for i in range(n):
-        xi = x[i]
         pi = p[i]
         ci = dij_p[i]
         inv2 = 1.0 / (rho[i] * rho[i])
         s = 0.0
-        for k in range(cnt[i]):
-            j = nbr[i, k]
-            r = xi - x[j]
-            g = grad_w(r, r.norm(), h)
+        for k in range(off[i], off[i + 1]):
+            j = nbr[k]
+            g = gw[k]
             dji = dt2 * m[i] * inv2 * g
             s += m[j] * (ci - dii[j] * p[j] - (dij_p[j] - dji * pi)).dot(g)
-        for k in range(cntb[i]):
-            b = nbrb[i, k]
-            r = xi - xb[b]
-            s += rho0 * vol[b] * ci.dot(grad_w(r, r.norm(), h))
+        for k in range(offb[i], offb[i + 1]):
+            s += rho0 * vol[nbrb[k]] * ci.dot(gwb[k])
         a = aii[i]
         e = qd.max(rho_adv[i] + a * pi + s - rho0, 0.0)      # residual of the current iterate
         pn = 0.0
@@ -167,16 +151,17 @@ class IISPH(PressureSolver):
         if n == 0:
             return
         p, p_next = f["iisph_p"], f["iisph_p_next"]     # swapped after every iteration
-        _kernel_predict_advection(n, f["x"], f["v"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["v"], b["volume"],
-                                  nb.fb.nbr, nb.fb.cnt, sim.h, sim.rho0, dt, f["rho"], f["iisph_dii"], f["iisph_aii"],
-                                  f["iisph_rho_adv"], p, WARM_START)
+        ff, fb = nb.ff, nb.fb
+        _kernel_predict_advection(n, f["v"], f["m"], ff.nbr, ff.start, ff.grad, b["v"], b["volume"], fb.nbr, fb.start,
+                                  fb.grad, sim.rho0, dt, f["rho"], f["iisph_dii"], f["iisph_aii"], f["iisph_rho_adv"],
+                                  p, WARM_START)
         eta = self.p.maxError / 100.0 * sim.rho0
         it = 0
         avg = worst = 0.0
         while True:
-            _kernel_dij_p(n, f["x"], f["m"], nb.ff.nbr, nb.ff.cnt, sim.h, dt, f["rho"], p, f["iisph_dij_p"])
-            s = _kernel_jacobi(n, f["x"], f["m"], nb.ff.nbr, nb.ff.cnt, b["x"], b["volume"], nb.fb.nbr, nb.fb.cnt,
-                               sim.h, sim.rho0, dt, f["rho"], f["iisph_dii"], f["iisph_aii"], f["iisph_rho_adv"],
+            _kernel_dij_p(n, f["m"], ff.nbr, ff.start, ff.grad, dt, f["rho"], p, f["iisph_dij_p"])
+            s = _kernel_jacobi(n, f["m"], ff.nbr, ff.start, ff.grad, b["volume"], fb.nbr, fb.start, fb.grad,
+                               sim.rho0, dt, f["rho"], f["iisph_dii"], f["iisph_aii"], f["iisph_rho_adv"],
                                f["iisph_dij_p"], p, p_next, OMEGA)
             avg, worst = from_fixed(s[0]) / n, from_fixed(s[1])      # of p, the iterate before this update
             if (avg <= eta and it >= self.p.minIterations) or it >= self.p.maxIterations:

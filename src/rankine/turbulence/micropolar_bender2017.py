@@ -27,7 +27,7 @@ from .vorticity import AccelerationWork, work_terms
 
 @qd.kernel
 def _kernel_micropolar(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), rho: qd.template(),
-                       nbr: qd.template(), cnt: qd.template(), h: qd.f32, dt: qd.f32, nu_t: qd.f32, zeta: qd.f32,
+                       nbr: qd.template(), off: qd.template(), h: qd.f32, dt: qd.f32, nu_t: qd.f32, zeta: qd.f32,
                        inv_theta: qd.f32, omega: qd.template(), a: qd.template(), alpha: qd.template(),
                        curl_v: qd.template()) -> qd.types.vector(2, qd.f64):
     work = qd.Vector([qd.f64(0.0), qd.f64(0.0)])
@@ -40,8 +40,8 @@ def _kernel_micropolar(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.temp
         curl_vi = qd.Vector([0.0, 0.0, 0.0])     # m_j / rho_i form, as [BKKW17]
         curl_out = qd.Vector([0.0, 0.0, 0.0])    # m_j / rho_j form, for output
         smooth = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(cnt[i]):
-            j = nbr[i, k]
+        for k in range(off[i], off[i + 1]):
+            j = nbr[k]
             d = xi - x[j]
             r = d.norm()
             g = grad_w(d, r, h)
@@ -88,7 +88,7 @@ class Micropolar:
     def apply(self, sim):
         f, nb = sim.fluid, sim.neighbors
         dt = sim.dt
-        work = _kernel_micropolar(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, dt, self.nu_t,
+        work = _kernel_micropolar(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.start, sim.h, dt, self.nu_t,
                                   self.zeta, self.inv_theta, f["omega"], f["a"], f["omega_alpha"], f["vorticity"])
         _kernel_integrate(f.n, dt, f["omega_alpha"], f["omega"])
         self.work.record(work)

@@ -73,15 +73,15 @@ def gain_bound(rc: float, spacing: float) -> float:
 
 
 @qd.kernel
-def _kernel_induced_velocity(n: qd.i32, x: qd.template(), nbr: qd.template(), cnt: qd.template(), h: qd.f32,
+def _kernel_induced_velocity(n: qd.i32, x: qd.template(), nbr: qd.template(), off: qd.template(), h: qd.f32,
                              rc: qd.f32, core: qd.i32, dw: qd.template(), du: qd.template()):
     rc2 = rc * rc
     cut2 = (h * (1.0 - CUTOFF_BAND)) ** 2
     for i in range(n):
         xi = x[i]
         u = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(cnt[i]):
-            j = nbr[i, k]
+        for k in range(off[i], off[i + 1]):
+            j = nbr[k]
             d = xi - x[j]
             r2 = d.dot(d)
             if r2 < cut2:
@@ -121,7 +121,7 @@ class RankineRefinement(VorticityRestoring):
     def induced_velocity(self, sim, rc: float):
         """R3: delta_u from the field delta_omega with core radius rc."""
         f, nb = sim.fluid, sim.neighbors
-        _kernel_induced_velocity(f.n, f["x"], nb.ff.nbr, nb.ff.cnt, sim.h, rc, int(self.core), f["delta_omega"],
+        _kernel_induced_velocity(f.n, f["x"], nb.ff.nbr, nb.ff.start, sim.h, rc, int(self.core), f["delta_omega"],
                                  f["delta_u"])
 
     def refine(self, sim, dt: float) -> float:

@@ -31,12 +31,12 @@ CUTOFF_BAND = 1.0e-4
 
 
 @qd.func
-def curl(i, x, v, m, rho, nbr, cnt, h: qd.f32):
+def curl(i, x, v, m, rho, nbr, off, h: qd.f32):
     xi = x[i]
     vi = v[i]
     w = qd.Vector([0.0, 0.0, 0.0])
-    for k in range(cnt[i]):
-        j = nbr[i, k]
+    for k in range(off[i], off[i + 1]):
+        j = nbr[k]
         d = xi - x[j]
         w += (m[j] / rho[j]) * (vi - v[j]).cross(grad_w(d, d.norm(), h))
     return w
@@ -44,30 +44,30 @@ def curl(i, x, v, m, rho, nbr, cnt, h: qd.f32):
 
 @qd.kernel
 def _kernel_curl(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), rho: qd.template(),
-                 nbr: qd.template(), cnt: qd.template(), h: qd.f32, out: qd.template()):
+                 nbr: qd.template(), off: qd.template(), h: qd.f32, out: qd.template()):
     for i in range(n):
-        out[i] = curl(i, x, v, m, rho, nbr, cnt, h)
+        out[i] = curl(i, x, v, m, rho, nbr, off, h)
 
 
 @qd.kernel
 def _kernel_curl_fresh(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), rho: qd.template(),
-                       nbr: qd.template(), cnt: qd.template(), h: qd.f32, out: qd.template(), fresh: qd.template()):
+                       nbr: qd.template(), off: qd.template(), h: qd.f32, out: qd.template(), fresh: qd.template()):
     # ALGORITHM.md section 2: omega_prev of a new particle (initial or emitted) is the curl of its velocity
     for i in range(n):
         if fresh[i] != 0:
-            out[i] = curl(i, x, v, m, rho, nbr, cnt, h)
+            out[i] = curl(i, x, v, m, rho, nbr, off, h)
             fresh[i] = 0
 
 
 def compute_curl(sim, velocity: str, out: str):
     """out = SPH curl of the fluid field ``velocity`` (eq. 1)."""
     f, nb = sim.fluid, sim.neighbors
-    _kernel_curl(f.n, f["x"], f[velocity], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, f[out])
+    _kernel_curl(f.n, f["x"], f[velocity], f["m"], f["rho"], nb.ff.nbr, nb.ff.start, sim.h, f[out])
 
 
 @qd.kernel
 def _kernel_dissipated(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), rho: qd.template(),
-                       nbr: qd.template(), cnt: qd.template(), h: qd.f32, dt: qd.f32, nu: qd.f32, eq2: qd.i32,
+                       nbr: qd.template(), off: qd.template(), h: qd.f32, dt: qd.f32, nu: qd.f32, eq2: qd.i32,
                        w_prev: qd.template(), dw: qd.template()):
     c = 2.0 * (DIM + 2.0)
     eps = EPS_H2 * h * h
@@ -78,8 +78,8 @@ def _kernel_dissipated(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.temp
         act = qd.Vector([0.0, 0.0, 0.0])
         stretch = qd.Vector([0.0, 0.0, 0.0])    # (grad v) w_i, accumulated pair by pair
         lap = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(cnt[i]):
-            j = nbr[i, k]
+        for k in range(off[i], off[i + 1]):
+            j = nbr[k]
             d = xi - x[j]
             r2 = d.dot(d)
             g = grad_w(d, qd.sqrt(r2), h)
@@ -97,7 +97,7 @@ def _kernel_dissipated(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.temp
 def dissipated_vorticity(sim, dt: float, nu: float, eq2: bool, w_prev: str = "omega_prev", out: str = "delta_omega"):
     """R1: out = omega_ideal - curl(v) from the stored vorticity ``w_prev``."""
     f, nb = sim.fluid, sim.neighbors
-    _kernel_dissipated(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, dt, nu, int(eq2),
+    _kernel_dissipated(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.start, sim.h, dt, nu, int(eq2),
                        f[w_prev], f[out])
 
 
@@ -189,7 +189,7 @@ class VorticityRestoring:
     def start_fresh(self, sim):
         """omega_prev = curl of the current velocity for the particles flagged fresh."""
         f, nb = sim.fluid, sim.neighbors
-        _kernel_curl_fresh(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, f["omega_prev"],
+        _kernel_curl_fresh(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.start, sim.h, f["omega_prev"],
                            f["vorticity_fresh"])
 
     def initialise(self, sim):

@@ -27,14 +27,14 @@ from .vorticity import AccelerationWork, compute_curl, work_terms
 
 @qd.kernel
 def _kernel_confinement(n: qd.i32, x: qd.template(), m: qd.template(), rho: qd.template(), nbr: qd.template(),
-                        cnt: qd.template(), h: qd.f32, eps: qd.f32, sign: qd.f32, omega: qd.template(),
+                        off: qd.template(), h: qd.f32, eps: qd.f32, sign: qd.f32, omega: qd.template(),
                         v: qd.template(), a: qd.template()) -> qd.types.vector(2, qd.f64):
     work = qd.Vector([qd.f64(0.0), qd.f64(0.0)])
     for i in range(n):
         xi = x[i]
         eta = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(cnt[i]):
-            j = nbr[i, k]
+        for k in range(off[i], off[i + 1]):
+            j = nbr[k]
             d = xi - x[j]
             eta += m[j] * omega[j].norm() * grad_w(d, d.norm(), h)
         eta = eta / rho[i]
@@ -67,7 +67,7 @@ class VorticityConfinement:
     def apply(self, sim):
         f, nb = sim.fluid, sim.neighbors
         compute_curl(sim, "v", "vorticity")
-        work = _kernel_confinement(f.n, f["x"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, self.eps, self.sign,
+        work = _kernel_confinement(f.n, f["x"], f["m"], f["rho"], nb.ff.nbr, nb.ff.start, sim.h, self.eps, self.sign,
                             f["vorticity"], f["v"], f["a"])
         self.work.record(work)
 

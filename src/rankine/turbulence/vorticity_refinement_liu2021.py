@@ -30,14 +30,14 @@ EPS_R = 0.1   # regulariser 0.1 h in the Biot-Savart denominator
 
 @qd.kernel
 def _kernel_stream(n: qd.i32, x: qd.template(), m: qd.template(), rho: qd.template(), nbr: qd.template(),
-                   cnt: qd.template(), h: qd.f32, dw: qd.template(), psi: qd.template()):
+                   off: qd.template(), h: qd.f32, dw: qd.template(), psi: qd.template()):
     c = 1.0 / (4.0 * math.pi)
     cut = h * (1.0 - CUTOFF_BAND)
     for i in range(n):
         xi = x[i]
         s = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(cnt[i]):
-            j = nbr[i, k]
+        for k in range(off[i], off[i + 1]):
+            j = nbr[k]
             r = (xi - x[j]).norm()
             if r < cut:
                 s += (m[j] / rho[j]) * dw[j] / (r + EPS_R * h)
@@ -60,6 +60,6 @@ class VorticityRefinement(VorticityRestoring):
 
     def refine(self, sim, dt: float) -> float:
         f, nb = sim.fluid, sim.neighbors
-        _kernel_stream(f.n, f["x"], f["m"], f["rho"], nb.ff.nbr, nb.ff.cnt, sim.h, f["delta_omega"], f["psi"])
+        _kernel_stream(f.n, f["x"], f["m"], f["rho"], nb.ff.nbr, nb.ff.start, sim.h, f["delta_omega"], f["psi"])
         compute_curl(sim, "psi", "delta_u")                   # dv = curl psi, the same SPH curl as eq. 1
         return add_velocity(sim, "delta_u", self.coefficient)

@@ -1,0 +1,106 @@
+"""The optimised pressure passes (CSR lists with stored kernel gradients) against plain numpy sums.
+
+The lists store gradW of every pair when they are built, and the DFSPH/IISPH passes read those
+instead of recomputing them from positions. Here the passes' results on a disturbed dam break
+(fluid against walls, irregular after some steps) are compared with brute-force numpy sums over
+cKDTree pairs in float64: the pair sets, the stored gradients, the DFSPH factor, D rho/Dt and the
+pressure acceleration.
+"""
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+import rankine
+from rankine.kernels.cubic_spline import grad_w_np
+from rankine.pressure.density import apply_pressure, compute_density
+from rankine.pressure.dfsph_bender2015 import _kernel_factor, _kernel_kappa
+
+
+@pytest.fixture(scope="module")
+def sim():
+    s = rankine.build("dam_break", {"Configuration.particleRadius": 0.025})
+    for _ in range(30):
+        s.step()
+    s.neighbors.update(s.fluid, s.boundary)      # lists at the current positions
+    compute_density(s)
+    return s
+
+
+def _pairs(x, y, h, same):
+    pairs = cKDTree(y).query_ball_point(x, h)
+    i = np.repeat(np.arange(len(x)), [len(p) for p in pairs])
+    j = np.concatenate([np.asarray(p, dtype=np.int64) for p in pairs])
+    d = x[i] - y[j]
+    keep = (np.einsum("ij,ij->i", d, d) < h * h) & ~((i == j) if same else np.zeros(len(i), bool))
+    return i[keep], j[keep]
+
+
+def _sum(i, vals, n):
+    out = np.zeros((n,) + vals.shape[1:])
+    np.add.at(out, i, vals)
+    return out
+
+
+def test_lists_and_stored_gradients_match_brute_force(sim):
+    n, h = sim.fluid.n, sim.h
+    x = sim.fluid.numpy("x").astype(np.float64)
+    xb = sim.boundary.set.numpy("x").astype(np.float64)
+    for lst, y, same in ((sim.neighbors.ff, x, True), (sim.neighbors.fb, xb, False)):
+        i, j = lst.numpy_pairs(n)
+        ri, rj = _pairs(x, y, h, same)
+        got, ref = set(zip(i.tolist(), j.tolist())), set(zip(ri.tolist(), rj.tolist()))
+        diff = got ^ ref
+        assert all(abs(np.linalg.norm(x[a] - y[b]) - h) < 1e-5 for a, b in diff), f"{len(diff)} pairs differ"
+        assert len(ref) > 10 * n if same else len(ref) > n
+        g = lst.grad.to_numpy()[: len(i)]
+        np.testing.assert_allclose(g, grad_w_np(x[i] - y[j], h), rtol=1e-3, atol=1e-4 * np.abs(g).max())
+
+
+def _reference(sim, kappa):
+    """alpha, D rho/Dt and the pressure velocity change of kappa, summed in numpy over cKDTree pairs."""
+    n, h, rho0, dt = sim.fluid.n, sim.h, sim.rho0, sim.dt
+    x = sim.fluid.numpy("x").astype(np.float64)
+    v = sim.fluid.numpy("v").astype(np.float64)
+    m = sim.fluid.numpy("m").astype(np.float64)
+    xb = sim.boundary.set.numpy("x").astype(np.float64)
+    vb = sim.boundary.set.numpy("v").astype(np.float64)
+    vol = sim.boundary.set.numpy("volume").astype(np.float64)
+    i, j = _pairs(x, x, h, True)
+    ib, b = _pairs(x, xb, h, False)
+    gj = m[j, None] * grad_w_np(x[i] - x[j], h)
+    gb = rho0 * vol[b, None] * grad_w_np(x[ib] - xb[b], h)
+    g = _sum(i, gj, n) + _sum(ib, gb, n)
+    den = np.einsum("ij,ij->i", g, g) + _sum(i, np.einsum("ij,ij->i", gj, gj), n)
+    alpha = np.where(den > 1e-12, 1.0 / np.maximum(den, 1e-30), 0.0)
+    div = _sum(i, np.einsum("ij,ij->i", v[i] - v[j], gj), n) + _sum(ib, np.einsum("ij,ij->i", v[ib] - vb[b], gb), n)
+    acc = _sum(i, (kappa[i] + kappa[j])[:, None] * gj, n) + _sum(ib, kappa[ib, None] * gb, n)
+    return alpha, div, -dt * acc
+
+
+def test_dfsph_passes_match_numpy_sums(sim):
+    f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
+    n, dt = f.n, sim.dt
+    rng = np.random.default_rng(5)
+    kappa = rng.uniform(0, 2e-3, n)
+    alpha_ref, div_ref, dv_ref = _reference(sim, kappa)
+
+    _kernel_factor(n, f["m"], nb.ff.nbr, nb.ff.start, nb.ff.grad, b["volume"], nb.fb.nbr, nb.fb.start, nb.fb.grad,
+                   sim.rho0, f["alpha"])
+    alpha = f.numpy("alpha")
+    np.testing.assert_allclose(alpha, alpha_ref, rtol=2e-3)
+
+    # the divergence mode's kappa is dt max(D rho/Dt, 0) alpha / dt^2: D rho/Dt read back from it
+    _kernel_kappa(n, f["v"], f["m"], nb.ff.nbr, nb.ff.start, nb.ff.grad, b["v"], b["volume"], nb.fb.nbr, nb.fb.start,
+                  nb.fb.grad, sim.rho0, dt, f["rho"], f["alpha"], f["kappa"], 1, 0)
+    got = f.numpy("kappa") * dt / np.maximum(alpha, 1e-30)
+    ref = np.maximum(div_ref, 0.0)
+    scale = np.abs(div_ref).max()
+    assert scale > 0
+    np.testing.assert_allclose(got, ref, atol=2e-3 * scale)
+
+    v0 = f.numpy("v").copy()
+    f.set_numpy("kappa", kappa.astype(np.float32))
+    apply_pressure(sim, f["kappa"])
+    dv = f.numpy("v") - v0
+    f.set_numpy("v", v0)
+    np.testing.assert_allclose(dv, dv_ref, atol=2e-3 * np.abs(dv_ref).max())
