@@ -2,9 +2,10 @@
 three comparison models, and what they show about the paper's claims.
 
 Measured on this machine (the numbers the assertions are built around, so a change shows):
-* S1, settled tank (r = 0.02 m, 1,200 particles, 1.5 s): mean kinetic energy over the last 0.5 s,
-  relative to no model: DFSPH rankine 0.64, micropolar 1.08, confinement 0.92, refinement 0.74;
-  IISPH 0.31, 0.97, 1.00, 0.44. No model adds energy to a fluid at rest beyond the solver's noise.
+* S1, settled tank (r = 0.02 m, 1,200 particles, 1.5 s): mean kinetic energy over the last 0.5 s.
+  The baseline (no model) itself varies by 10-25 % under float-level perturbations (DFSPH 0.0100,
+  0.0112, 0.0123 J), so each model is compared with that measured noise band. No model adds energy
+  to a fluid at rest beyond the solver's noise.
 * S2, a Lamb-Oseen vortex tube (Gamma 0.5 m^2/s, sigma 0.12 m) in a closed 0.8 m box without
   gravity or viscosity, 0.6 s at dt 5 ms: kinetic energy 19.8 J ->
   16.4 (no model), 12.2 (beta 0.2), 7.5 (0.4), 5.3 (0.6); enstrophy 2000 -> 4280, 2650, 1130, 690.
@@ -36,10 +37,20 @@ from rankine.diagnostics.energy import energies
 MODELS = ["rankine", "micropolar", "vorticity_confinement", "vorticity_refinement"]
 
 
+# S1's "within noise of the baseline": the settled tank's residual motion is chaotic, so a float-level
+# change anywhere (gravity scaled by 1 + 1e-6, or the last bit of a kernel gradient) moves its mean
+# tail energy by 10-25 % (measured: 0.0100, 0.0112, 0.0123 J for the three baselines below, and one
+# model's ratio to a single baseline moved from 0.92 to 1.28 with a rounding change). The noise band
+# is the baseline run three times with gravity perturbed at that level; a model passes when it stays
+# under 1.25 times the band's top.
+NOISE_PERTURBATIONS = (0.0, 1e-6, 2e-6)
+
+
 @functools.cache
-def _tank_tail_energy(solver: str, model: str) -> float:
+def _tank_tail_energy(solver: str, model: str, perturb: float = 0.0) -> float:
     sim = rankine.build("hydrostatic_tank", {"Configuration.particleRadius": 0.02, "Configuration.simulationMethod": solver,
-                                             "Configuration.maxError": 0.05, "Materials.0.vorticityMethod": model})
+                                             "Configuration.maxError": 0.05, "Materials.0.vorticityMethod": model,
+                                             "Configuration.gravitation": [0, -9.81 * (1 + perturb), 0]})
     eks = []
     while sim.t < 1.5:
         st = sim.step()
@@ -51,9 +62,11 @@ def _tank_tail_energy(solver: str, model: str) -> float:
 @pytest.mark.parametrize("solver", ["dfsph", "iisph"])
 @pytest.mark.parametrize("model", MODELS)
 def test_s1_models_add_no_energy_to_a_settled_tank(solver, model):
-    base = _tank_tail_energy(solver, "none")
-    ratio = _tank_tail_energy(solver, model) / base
-    assert ratio < 1.25, f"{model} with {solver}: settled kinetic energy {ratio:.2f}x the base solver's"
+    band = [_tank_tail_energy(solver, "none", e) for e in NOISE_PERTURBATIONS]
+    assert max(band) / min(band) < 2.0, f"the baseline's own noise band is too wide to test against: {band}"
+    ek = _tank_tail_energy(solver, model)
+    assert ek < 1.25 * max(band), (f"{model} with {solver}: settled kinetic energy {ek:.4g} J, above the baseline's "
+                                   f"noise band {min(band):.4g}-{max(band):.4g} J")
 
 
 def _vortex_box(beta=0.0, model="rankine", params=None, T=0.6, nu=0.05, config=None):

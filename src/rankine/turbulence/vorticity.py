@@ -1,7 +1,7 @@
 """SPH vorticity operators shared by the turbulence models (../shared/ALGORITHM.md sections 1 and 3).
 
-All sums run over fluid neighbours of the same phase with 0 < r < h (the fluid-fluid list);
-boundary particles take no part. x_ij = x_i - x_j, gradW_ij = grad_i W(x_ij), V_j = m_j / rho_j.
+All sums run over fluid neighbours of the same phase with 0 < r < h (the fluid-fluid list, with
+the kernel gradients it stored at this step's positions); boundary particles take no part. x_ij = x_i - x_j, gradW_ij = grad_i W(x_ij), V_j = m_j / rho_j.
 
 * curl (paper eq. 1):            omega_i = sum_j V_j (v_i - v_j) x gradW_ij   (+2 Omega for v = Omega x x)
 * dissipated vorticity (R1):     delta_omega_i = omega_ideal_i - omega_act_i, with the ideal vorticity
@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import quadrants as qd
 
-from ..kernels.cubic_spline import grad_w
 from ..particles.container import FieldSpec
 
 DIM = 3
@@ -31,44 +30,43 @@ CUTOFF_BAND = 1.0e-4
 
 
 @qd.func
-def curl(i, x, v, m, rho, nbr, off, h: qd.f32):
-    xi = x[i]
+def curl(i, v, m, rho, nbr, off, gw):
+    # gw: the list's stored gradients gradW_ij
     vi = v[i]
     w = qd.Vector([0.0, 0.0, 0.0])
     for k in range(off[i], off[i + 1]):
         j = nbr[k]
-        d = xi - x[j]
-        w += (m[j] / rho[j]) * (vi - v[j]).cross(grad_w(d, d.norm(), h))
+        w += (m[j] / rho[j]) * (vi - v[j]).cross(gw[k])
     return w
 
 
 @qd.kernel
-def _kernel_curl(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), rho: qd.template(),
-                 nbr: qd.template(), off: qd.template(), h: qd.f32, out: qd.template()):
+def _kernel_curl(n: qd.i32, v: qd.template(), m: qd.template(), rho: qd.template(), nbr: qd.template(),
+                 off: qd.template(), gw: qd.template(), out: qd.template()):
     for i in range(n):
-        out[i] = curl(i, x, v, m, rho, nbr, off, h)
+        out[i] = curl(i, v, m, rho, nbr, off, gw)
 
 
 @qd.kernel
-def _kernel_curl_fresh(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), rho: qd.template(),
-                       nbr: qd.template(), off: qd.template(), h: qd.f32, out: qd.template(), fresh: qd.template()):
+def _kernel_curl_fresh(n: qd.i32, v: qd.template(), m: qd.template(), rho: qd.template(), nbr: qd.template(),
+                       off: qd.template(), gw: qd.template(), out: qd.template(), fresh: qd.template()):
     # ALGORITHM.md section 2: omega_prev of a new particle (initial or emitted) is the curl of its velocity
     for i in range(n):
         if fresh[i] != 0:
-            out[i] = curl(i, x, v, m, rho, nbr, off, h)
+            out[i] = curl(i, v, m, rho, nbr, off, gw)
             fresh[i] = 0
 
 
 def compute_curl(sim, velocity: str, out: str):
     """out = SPH curl of the fluid field ``velocity`` (eq. 1)."""
     f, nb = sim.fluid, sim.neighbors
-    _kernel_curl(f.n, f["x"], f[velocity], f["m"], f["rho"], nb.ff.nbr, nb.ff.start, sim.h, f[out])
+    _kernel_curl(f.n, f[velocity], f["m"], f["rho"], nb.ff.nbr, nb.ff.start, nb.ff.grad, f[out])
 
 
 @qd.kernel
 def _kernel_dissipated(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), rho: qd.template(),
-                       nbr: qd.template(), off: qd.template(), h: qd.f32, dt: qd.f32, nu: qd.f32, eq2: qd.i32,
-                       w_prev: qd.template(), dw: qd.template()):
+                       nbr: qd.template(), off: qd.template(), gw: qd.template(), h: qd.f32, dt: qd.f32, nu: qd.f32,
+                       eq2: qd.i32, w_prev: qd.template(), dw: qd.template()):
     c = 2.0 * (DIM + 2.0)
     eps = EPS_H2 * h * h
     for i in range(n):
@@ -82,7 +80,7 @@ def _kernel_dissipated(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.temp
             j = nbr[k]
             d = xi - x[j]
             r2 = d.dot(d)
-            g = grad_w(d, qd.sqrt(r2), h)
+            g = gw[k]
             vj = m[j] / rho[j]
             act += vj * (vi - v[j]).cross(g)
             # (v_j - v_i) (x) g applied to w_i is (v_j - v_i) (g . w_i)
@@ -97,8 +95,8 @@ def _kernel_dissipated(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.temp
 def dissipated_vorticity(sim, dt: float, nu: float, eq2: bool, w_prev: str = "omega_prev", out: str = "delta_omega"):
     """R1: out = omega_ideal - curl(v) from the stored vorticity ``w_prev``."""
     f, nb = sim.fluid, sim.neighbors
-    _kernel_dissipated(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.start, sim.h, dt, nu, int(eq2),
-                       f[w_prev], f[out])
+    _kernel_dissipated(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.start, nb.ff.grad, sim.h, dt, nu,
+                       int(eq2), f[w_prev], f[out])
 
 
 @qd.kernel
@@ -189,7 +187,7 @@ class VorticityRestoring:
     def start_fresh(self, sim):
         """omega_prev = curl of the current velocity for the particles flagged fresh."""
         f, nb = sim.fluid, sim.neighbors
-        _kernel_curl_fresh(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.start, sim.h, f["omega_prev"],
+        _kernel_curl_fresh(f.n, f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.start, nb.ff.grad, f["omega_prev"],
                            f["vorticity_fresh"])
 
     def initialise(self, sim):
