@@ -1,7 +1,8 @@
 """Turbulence models: cost per step, and energy/enstrophy over a dam break, rankine vs SPlisHSPlasH.
 
 Usage:
-  python benchmarks/bench_turbulence.py cost   [--radius 0.0063] [--steps 60]
+  python benchmarks/bench_turbulence.py cost   [--radius 0.0063] [--steps 60] [--models none,rankine,...]
+                                               [--no-splishsplash]
   python benchmarks/bench_turbulence.py curves [--radius 0.0063] [--until 1.0] [--out benchmarks/curves]
 
 The scene is the dam break of bench_vs_splishsplash.py (DFSPH, Akinci boundaries, fixed dt 2 ms,
@@ -91,10 +92,10 @@ def _scene_file(tmp: Path, r: float, model: str, splish: bool) -> Path:
 
 def cost(a, tmp, env):
     rows = {}
-    for model in MODELS:
+    for model in a.models.split(","):
         rk = _run(RANKINE_COST, [str(_scene_file(tmp, a.radius, model, False)), str(a.steps)], env)
         sp = {}
-        if model in SPLISH_IDS:
+        if model in SPLISH_IDS and not a.no_splishsplash:
             sp = _run(SPLISH, [str(_scene_file(tmp, a.radius, model, True)), str(a.steps), str(tmp / "out")],
                       dict(env, LD_PRELOAD="/lib/x86_64-linux-gnu/libGLdispatch.so.0"))
         rows[model] = (rk, sp)
@@ -157,6 +158,8 @@ def main():
     ap.add_argument("--steps", type=int, default=60)
     ap.add_argument("--until", type=float, default=1.0)
     ap.add_argument("--out", default=str(HERE / "curves"))
+    ap.add_argument("--models", default=",".join(MODELS), help="cost: the models to time (none must be among them)")
+    ap.add_argument("--no-splishsplash", action="store_true", help="cost: rankine only")
     a = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="rk_turb_"))
     shutil.copy(BOX, tmp / "UnitBox.obj")

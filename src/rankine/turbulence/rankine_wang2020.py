@@ -83,12 +83,10 @@ def _kernel_induced_velocity(n: qd.i32, x: qd.template(), nbr: qd.template(), of
         for k in range(off[i], off[i + 1]):
             j = nbr[k]
             d = xi - x[j]
-            r2 = d.dot(d)
-            if r2 < cut2:
-                phi = rc2 / r2
-                if core and r2 <= rc2:
-                    phi = 1.0
-                u += phi * (0.5 * dw[j]).cross(d)
+            r2 = qd.max(d.dot(d), 1.0e-30)
+            # phi: (r_c / r)^2 outside the core, 1 inside it (with ``core``), 0 beyond the cut-off
+            phi = qd.select(core != 0 and r2 <= rc2, 1.0, rc2 / r2)
+            u += qd.select(r2 < cut2, phi, 0.0) * (0.5 * dw[j]).cross(d)
         du[i] = u
 
 
