@@ -144,6 +144,9 @@ def main():
     ap.add_argument("--radii", default="0.01,0.0063")
     ap.add_argument("--steps", type=int, default=100)
     ap.add_argument("--solvers", default="dfsph,iisph")
+    ap.add_argument("--rankine-max-error", type=float, default=None,
+                    help="run rankine with this maxError [%%] instead of the scene's 0.05 (to compare at the same "
+                         "measured density error; the table says so)")
     ap.add_argument("--repeat", type=int, default=1,
                     help="run each pair this many times, alternating rankine and SPlisHSPlasH, and report the median "
                          "of the runs' medians (this machine is shared: single runs vary by 20-30 %%)")
@@ -157,9 +160,15 @@ def main():
         for r in [float(v) for v in a.radii.split(",")]:
             f = tmp / f"dambreak_{solver}_{r}.json"
             f.write_text(json.dumps(scene(r, str(tmp / "UnitBox.obj"), solver), indent=1))
+            frk = f
+            if a.rankine_max_error is not None:
+                s = scene(r, str(tmp / "UnitBox.obj"), solver)
+                s["Configuration"]["maxError"] = a.rankine_max_error
+                frk = tmp / f"dambreak_{solver}_{r}_rk.json"
+                frk.write_text(json.dumps(s, indent=1))
             rks, sps = [], []
             for _ in range(a.repeat):
-                rks.append(_run(RANKINE, [str(f), str(a.steps)], env))
+                rks.append(_run(RANKINE, [str(frk), str(a.steps)], env))
                 sps.append(_run(SPLISH, [str(f), str(a.steps), str(tmp / "out")],
                                 dict(env, LD_PRELOAD="/lib/x86_64-linux-gnu/libGLdispatch.so.0")))
                 print(f"# {solver} r={r}: rankine {rks[-1]}\n# {solver} r={r}: splishsplash {sps[-1]}", flush=True)
@@ -186,6 +195,8 @@ def main():
         for solver, r, rk, sp in rows:
             print(f"\nms per step of each run at {solver} r={r}: rankine {[round(v, 1) for v in rk.get('ms_runs', [])]}, "
                   f"SPlisHSPlasH {[round(v, 1) for v in sp.get('ms_runs', [])]}")
+    if a.rankine_max_error is not None:
+        print(f"\nrankine ran with maxError {a.rankine_max_error} % (SPlisHSPlasH with the scene's 0.05 %)")
     print(f"\nmachine: {os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}, OMP_NUM_THREADS=2 / quadrants 2 threads")
 
 

@@ -26,7 +26,7 @@ def from_fixed(s) -> float:
     return float(s) / FIXED_SCALE
 
 
-SCAN_BLOCK = 256                 # entries per block of the two-level prefix sum
+SCAN_BLOCK = 1024                # entries per block of the two-level prefix sum
 
 
 @qd.kernel
@@ -42,7 +42,7 @@ def _kernel_scan_blocks(n: qd.i32, cnt: qd.template(), out: qd.template(), block
 
 @qd.kernel
 def _kernel_scan_offsets(n: qd.i32, block_sum: qd.template(), out: qd.template()) -> qd.i32:
-    # the blocks' totals scanned in place (few: n / 256), then added to every entry
+    # the blocks' totals scanned in place (few: n / 1024), then added to every entry
     nb = (n + SCAN_BLOCK - 1) // SCAN_BLOCK
     total = 0
     qd.loop_config(serialize=True)
@@ -58,7 +58,7 @@ def _kernel_scan_offsets(n: qd.i32, block_sum: qd.template(), out: qd.template()
 
 class ExclusiveScan:
     """out[k] = cnt[0] + ... + cnt[k-1] for k <= n (out has n + 1 entries); returns the total.
-    Two levels (blocks of 256 in parallel, their totals serially), so it is parallel on the GPU too."""
+    Two levels (blocks of 1024 in parallel, their few totals serially), so it is parallel on the GPU too."""
 
     def __init__(self):
         self.block_sum = None
