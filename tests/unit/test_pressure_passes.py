@@ -3,8 +3,8 @@
 The lists store gradW of every pair when they are built, and the DFSPH/IISPH passes read those
 instead of recomputing them from positions. Here the passes' results on a disturbed dam break
 (fluid against walls, irregular after some steps) are compared with brute-force numpy sums over
-cKDTree pairs in float64: the pair sets, the stored gradients, the DFSPH factor, D rho/Dt and the
-pressure acceleration.
+cKDTree pairs in float64: the pair sets, the stored gradients and Laplacian factors, the DFSPH
+factor, D rho/Dt, the pressure acceleration and the viscosity.
 """
 import numpy as np
 import pytest
@@ -14,6 +14,7 @@ import rankine
 from rankine.kernels.cubic_spline import grad_w_np
 from rankine.pressure.density import apply_pressure, compute_density
 from rankine.pressure.dfsph_bender2015 import _kernel_factor, _kernel_kappa
+from rankine.forces.viscosity_standard import StandardViscosity
 
 
 @pytest.fixture(scope="module")
@@ -54,6 +55,12 @@ def test_lists_and_stored_gradients_match_brute_force(sim):
         assert len(ref) > 10 * n if same else len(ref) > n
         g = lst.grad.to_numpy()[: len(i)]
         np.testing.assert_allclose(g, grad_w_np(x[i] - y[j], h), rtol=1e-3, atol=1e-4 * np.abs(g).max())
+        # the Laplacians' x_ij / (r^2 + 0.01 h^2) from the stored factor
+        xij = x[i] - y[j]
+        ref = xij / (np.einsum("ij,ij->i", xij, xij) + 0.01 * h * h)[:, None]
+        got = lst.lap.to_numpy()[: len(i), None] * g
+        inside = np.linalg.norm(xij, axis=1) < 0.999 * h          # gradW, hence the product, vanishes at h
+        np.testing.assert_allclose(got[inside], ref[inside], rtol=2e-3, atol=1e-4 * np.abs(ref).max())
 
 
 def _reference(sim, kappa):
@@ -104,3 +111,28 @@ def test_dfsph_passes_match_numpy_sums(sim):
     dv = f.numpy("v") - v0
     f.set_numpy("v", v0)
     np.testing.assert_allclose(dv, dv_ref, atol=2e-3 * np.abs(dv_ref).max())
+
+
+def test_viscosity_matches_numpy_sum(sim):
+    """[Mon05] a_i = 10 nu sum_j V_j (v_ij . x_ij) / (r^2 + 0.01 h^2) gradW_ij + the boundary term."""
+    f, n, h, rho0 = sim.fluid, sim.fluid.n, sim.h, sim.rho0
+    nu, nu_b = 0.01, 0.02
+    x = f.numpy("x").astype(np.float64)
+    v = f.numpy("v").astype(np.float64)
+    m = f.numpy("m").astype(np.float64)
+    rho = f.numpy("rho").astype(np.float64)
+    xb = sim.boundary.set.numpy("x").astype(np.float64)
+    vb = sim.boundary.set.numpy("v").astype(np.float64)
+    vol = sim.boundary.set.numpy("volume").astype(np.float64)
+    i, j = _pairs(x, x, h, True)
+    ib, b = _pairs(x, xb, h, False)
+    xij, xib = x[i] - x[j], x[ib] - xb[b]
+    tf = (m[j] / rho[j]) * np.einsum("ij,ij->i", v[i] - v[j], xij) / (np.einsum("ij,ij->i", xij, xij) + 0.01 * h * h)
+    tb = (rho0 * vol[b] / rho[ib]) * np.einsum("ij,ij->i", v[ib] - vb[b], xib) / (
+        np.einsum("ij,ij->i", xib, xib) + 0.01 * h * h)
+    ref = 10.0 * (nu * _sum(i, tf[:, None] * grad_w_np(xij, h), n) + nu_b * _sum(ib, tb[:, None] * grad_w_np(xib, h), n))
+    f["a"].fill(0.0)
+    StandardViscosity(nu, nu_b).apply(sim)
+    got = f.numpy("a")
+    assert np.abs(ref).max() > 0
+    np.testing.assert_allclose(got, ref, atol=2e-3 * np.abs(ref).max())

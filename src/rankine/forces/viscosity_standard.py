@@ -11,33 +11,29 @@ from __future__ import annotations
 import quadrants as qd
 
 DIM = 3
-EPS_H2 = 0.01   # [Mon05] regulariser 0.01 h^2
 
 
 @qd.kernel
-def _kernel_viscosity(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), rho: qd.template(),
-                      nbr: qd.template(), off: qd.template(), gw: qd.template(), xb: qd.template(), vb: qd.template(),
-                      vol: qd.template(), nbrb: qd.template(), offb: qd.template(), gwb: qd.template(), h: qd.f32,
-                      rho0: qd.f32, nu: qd.f32, nu_b: qd.f32, a: qd.template()):
-    # gw, gwb: the lists' stored gradients gradW_ij, gradW_ib
+def _kernel_viscosity(n: qd.i32, v: qd.template(), vf: qd.template(), rho: qd.template(), nbr: qd.template(),
+                      off: qd.template(), gw: qd.template(), lw: qd.template(), vb: qd.template(), vol: qd.template(),
+                      nbrb: qd.template(), offb: qd.template(), gwb: qd.template(), lwb: qd.template(), rho0: qd.f32,
+                      nu: qd.f32, nu_b: qd.f32, a: qd.template()):
+    # vf: fluid volumes m / rho; gw, lw: the list's stored gradW_ij and the factor with
+    # x_ij / (r^2 + 0.01 h^2) = lw gradW_ij
     c = 2.0 * (DIM + 2.0)
-    eps = EPS_H2 * h * h
     for i in range(n):
-        xi = x[i]
         vi = v[i]
         acc = qd.Vector([0.0, 0.0, 0.0])
         for k in range(off[i], off[i + 1]):
             j = nbr[k]
-            d = xi - x[j]
-            r2 = d.dot(d)
-            acc += (m[j] / rho[j]) * (vi - v[j]).dot(d) / (r2 + eps) * gw[k]
+            g = gw[k]
+            acc += vf[j] * (vi - v[j]).dot(g) * lw[k] * g
         accb = qd.Vector([0.0, 0.0, 0.0])
         if nu_b > 0.0:
             for k in range(offb[i], offb[i + 1]):
                 b = nbrb[k]
-                d = xi - xb[b]
-                r2 = d.dot(d)
-                accb += (rho0 * vol[b] / rho[i]) * (vi - vb[b]).dot(d) / (r2 + eps) * gwb[k]
+                g = gwb[k]
+                accb += (rho0 * vol[b] / rho[i]) * (vi - vb[b]).dot(g) * lwb[k] * g
         a[i] += c * (nu * acc + nu_b * accb)
 
 
@@ -54,5 +50,5 @@ class StandardViscosity:
 
     def apply(self, sim):
         f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
-        _kernel_viscosity(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.start, nb.ff.grad, b["x"], b["v"],
-                          b["volume"], nb.fb.nbr, nb.fb.start, nb.fb.grad, sim.h, sim.rho0, self.nu, self.nu_b, f["a"])
+        _kernel_viscosity(f.n, f["v"], f["V"], f["rho"], nb.ff.nbr, nb.ff.start, nb.ff.grad, nb.ff.lap, b["v"],
+                          b["volume"], nb.fb.nbr, nb.fb.start, nb.fb.grad, nb.fb.lap, sim.rho0, self.nu, self.nu_b, f["a"])

@@ -31,8 +31,8 @@ def w(r: qd.f32, h: qd.f32) -> qd.f32:
 
 
 @qd.func
-def grad_w(rij, r: qd.f32, h: qd.f32):
-    """grad_{x_i} W(x_i - x_j): rij = x_i - x_j, r = |rij|."""
+def grad_w_factor(r: qd.f32, h: qd.f32) -> qd.f32:
+    """f with grad_{x_i} W(x_i - x_j) = f (x_i - x_j), r = |x_i - x_j| (0 at r = 0 and beyond h)."""
     q = r / h
     l = 48.0 / (PI * h * h * h)
     f = 0.0
@@ -43,7 +43,17 @@ def grad_w(rij, r: qd.f32, h: qd.f32):
             t = 1.0 - q
             f = -l * t * t
         f = f / (r * h)
-    return f * rij
+    return f
+
+
+@qd.func
+def grad_w(rij, r: qd.f32, h: qd.f32):
+    """grad_{x_i} W(x_i - x_j): rij = x_i - x_j, r = |rij|."""
+    return grad_w_factor(r, h) * rij
+
+
+# The SPH Laplacians (Monaghan's first-derivative form, [Mon05]) divide by |x_ij|^2 + LAPLACIAN_EPS h^2.
+LAPLACIAN_EPS = 0.01
 
 
 def w_np(r, h):

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import quadrants as qd
 
-from ..kernels.cubic_spline import grad_w
+from ..kernels.cubic_spline import LAPLACIAN_EPS, grad_w_factor
 from ..kernels.reduce import ExclusiveScan
 
 vec3 = qd.types.vector(3, qd.f32)
@@ -75,12 +75,14 @@ def _kernel_gather_sorted(n: qd.i32, x: qd.template(), order: qd.template(), xs:
 def _kernel_walk(n: qd.i32, x: qd.template(), ys: qd.template(), same: qd.i32, h: qd.f32,
                  lo: vec3, inv_cell: qd.f32, dims: ivec3, cstart: qd.template(), order: qd.template(),
                  cnt: qd.template(), start: qd.template(), nbr: qd.template(), grad: qd.template(),
-                 mode: qd.template()) -> qd.i32:
+                 lap: qd.template(), mode: qd.template()) -> qd.i32:
     """Walk the 27 cells around each x[i] over the grid's particles (ys: their positions in cell
     order; same = 1: the grid holds x itself, skip self). mode 0: cnt[i] = number of neighbours
     (r < h), returns the largest (branch-free: self is counted and taken off); mode 1: write their
-    indices from start[i] on; mode 2: also gradW(x_i - y_j)."""
+    indices from start[i] on; mode 2: also gradW(x_i - y_j) = f x_ij and lap = 1 / (f (r^2 + eps h^2)),
+    so that the Laplacians' x_ij / (r^2 + eps h^2) is lap gradW_ij (0 where gradW vanishes)."""
     h2 = h * h
+    eps = LAPLACIAN_EPS * h2
     most = 0
     for i in range(n):
         xi = x[i]
@@ -104,7 +106,11 @@ def _kernel_walk(n: qd.i32, x: qd.template(), ys: qd.template(), same: qd.i32, h
                             if same == 0 or j != i:
                                 nbr[k] = j
                                 if qd.static(mode == 2):
-                                    grad[k] = grad_w(d, qd.sqrt(r2), h)
+                                    fw = grad_w_factor(qd.sqrt(r2), h)
+                                    grad[k] = fw * d
+                                    lap[k] = 0.0
+                                    if fw != 0.0:
+                                        lap[k] = 1.0 / (fw * (r2 + eps))
                                 k += 1
         if qd.static(mode == 0):
             k -= same
@@ -157,9 +163,9 @@ class NeighborList:
     """Compressed neighbour list (CSR) of the first n particles of x among the particles of a grid.
 
     The neighbours of particle i are nbr[start[i] .. start[i + 1]); with ``gradients`` the list
-    also holds grad[k] = gradW(x_i - y_nbr[k]) at the positions it was built from, which every pass
-    of a step's pressure solve reuses (positions do not change between the neighbour search and
-    the advection). Built in two walks over the 27 cells (count, prefix sum, fill); the pair
+    also holds grad[k] = gradW(x_i - y_nbr[k]) and lap[k] (x_ij / (r^2 + 0.01 h^2) = lap[k] grad[k],
+    for the Laplacians) at the positions it was built from, which every pass of a step reuses
+    (positions do not change between the neighbour search and the advection). Built in two walks over the 27 cells (count, prefix sum, fill); the pair
     storage grows by a quarter when a build needs more.
     """
 
@@ -180,6 +186,7 @@ class NeighborList:
         self.pair_capacity = max(int(pairs), 1)
         self.nbr = qd.field(qd.i32, shape=self.pair_capacity)
         self.grad = qd.Vector.field(3, qd.f32, shape=self.pair_capacity if self.gradients else 1)
+        self.lap = qd.field(qd.f32, shape=self.pair_capacity if self.gradients else 1)
 
     def build(self, n: int, x, grid: UniformGrid, same: bool):
         """Neighbours of x[0..n) among the particles the grid was built from (same: the grid holds x)."""
@@ -188,12 +195,12 @@ class NeighborList:
         lo, inv, dims = grid.args
         walk = (n, x, grid.sorted_x, int(same), grid.h, lo, inv, dims, grid.start, grid.order, self.cnt, self.start,
                 self.nbr)
-        self.max_count = int(_kernel_walk(*walk, self.grad, 0))
+        self.max_count = int(_kernel_walk(*walk, self.grad, self.lap, 0))
         self.pairs = self.scan(self.cnt, self.start, n)
         if self.pairs > self.pair_capacity:
             self._alloc_pairs(int(self.pairs * 1.25) + 1024)
             walk = walk[:-1] + (self.nbr,)
-        _kernel_walk(*walk, self.grad, 2 if self.gradients else 1)
+        _kernel_walk(*walk, self.grad, self.lap, 2 if self.gradients else 1)
 
     def clear(self, n: int):
         """No particle has neighbours (a scene without boundary samples)."""

@@ -1,6 +1,7 @@
 """The SPH terms every pressure solver shares, with Akinci boundary contributions [AIA+12]:
 
-* density summation   rho_i = sum_j m_j W_ij (self term included) + sum_b rho0 V_b W_ib   [AIA+12 eq. 6];
+* density summation   rho_i = sum_j m_j W_ij (self term included) + sum_b rho0 V_b W_ib   [AIA+12 eq. 6],
+  and the particle volume V_i = m_i / rho_i that the later passes of the step read;
 * its rate of change  D rho_i/Dt = sum_j m_j (v_i - v_j).gradW_ij + sum_b rho0 V_b (v_i - v_b).gradW_ib;
 The gradient passes read the gradients the neighbour lists stored at this step's positions.
 * the symmetric pressure acceleration on kappa = p / rho^2,
@@ -17,7 +18,7 @@ from ..kernels.cubic_spline import grad_w, w
 @qd.kernel
 def _kernel_density(n: qd.i32, x: qd.template(), m: qd.template(), nbr: qd.template(), off: qd.template(),
                     xb: qd.template(), vol: qd.template(), nbrb: qd.template(), offb: qd.template(),
-                    h: qd.f32, rho0: qd.f32, rho: qd.template()):
+                    h: qd.f32, rho0: qd.f32, rho: qd.template(), vol_f: qd.template()):
     for i in range(n):
         xi = x[i]
         s = m[i] * w(0.0, h)
@@ -28,12 +29,13 @@ def _kernel_density(n: qd.i32, x: qd.template(), m: qd.template(), nbr: qd.templ
             b = nbrb[k]
             s += rho0 * vol[b] * w((xi - xb[b]).norm(), h)
         rho[i] = s
+        vol_f[i] = m[i] / s
 
 
 def compute_density(sim):
     f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
     _kernel_density(f.n, f["x"], f["m"], nb.ff.nbr, nb.ff.start, b["x"], b["volume"], nb.fb.nbr, nb.fb.start,
-                    sim.h, sim.rho0, f["rho"])
+                    sim.h, sim.rho0, f["rho"], f["V"])
 
 
 @qd.func

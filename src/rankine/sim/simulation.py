@@ -35,6 +35,7 @@ CORE_FIELDS = (
     FieldSpec("a", dim=3, unit="m/s^2", doc="non-pressure acceleration"),
     FieldSpec("m", persistent=True, unit="kg", doc="mass"),
     FieldSpec("rho", export="density", unit="kg/m^3", doc="SPH density"),
+    FieldSpec("V", unit="m^3", doc="particle volume m / rho, set with the density"),
     FieldSpec("p", export="pressure", unit="Pa", doc="pressure of the density solve"),
     FieldSpec("id", dtype="i32", persistent=True, export="id", doc="particle id (stable across sorting)"),
 )

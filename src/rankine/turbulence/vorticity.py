@@ -20,7 +20,6 @@ import quadrants as qd
 from ..particles.container import FieldSpec
 
 DIM = 3
-EPS_H2 = 0.01   # Laplacian regulariser 0.01 h^2
 # Sums without a kernel weight (the Rankine and Biot-Savart sums) stop at r < (1 - CUTOFF_BAND) h.
 # On a lattice of spacing h/2 the axis neighbours at 2 spacings sit at r = h exactly, and float32
 # rounding includes some of them and not their mirror images, leaving a spurious 2e-3 m/s for a
@@ -30,47 +29,46 @@ CUTOFF_BAND = 1.0e-4
 
 
 @qd.func
-def curl(i, v, m, rho, nbr, off, gw):
-    # gw: the list's stored gradients gradW_ij
+def curl(i, v, vol, nbr, off, gw):
+    # vol: the particle volumes m / rho; gw: the list's stored gradients gradW_ij
     vi = v[i]
     w = qd.Vector([0.0, 0.0, 0.0])
     for k in range(off[i], off[i + 1]):
         j = nbr[k]
-        w += (m[j] / rho[j]) * (vi - v[j]).cross(gw[k])
+        w += vol[j] * (vi - v[j]).cross(gw[k])
     return w
 
 
 @qd.kernel
-def _kernel_curl(n: qd.i32, v: qd.template(), m: qd.template(), rho: qd.template(), nbr: qd.template(),
-                 off: qd.template(), gw: qd.template(), out: qd.template()):
+def _kernel_curl(n: qd.i32, v: qd.template(), vol: qd.template(), nbr: qd.template(), off: qd.template(),
+                 gw: qd.template(), out: qd.template()):
     for i in range(n):
-        out[i] = curl(i, v, m, rho, nbr, off, gw)
+        out[i] = curl(i, v, vol, nbr, off, gw)
 
 
 @qd.kernel
-def _kernel_curl_fresh(n: qd.i32, v: qd.template(), m: qd.template(), rho: qd.template(), nbr: qd.template(),
-                       off: qd.template(), gw: qd.template(), out: qd.template(), fresh: qd.template()):
+def _kernel_curl_fresh(n: qd.i32, v: qd.template(), vol: qd.template(), nbr: qd.template(), off: qd.template(),
+                       gw: qd.template(), out: qd.template(), fresh: qd.template()):
     # ALGORITHM.md section 2: omega_prev of a new particle (initial or emitted) is the curl of its velocity
     for i in range(n):
         if fresh[i] != 0:
-            out[i] = curl(i, v, m, rho, nbr, off, gw)
+            out[i] = curl(i, v, vol, nbr, off, gw)
             fresh[i] = 0
 
 
 def compute_curl(sim, velocity: str, out: str):
     """out = SPH curl of the fluid field ``velocity`` (eq. 1)."""
     f, nb = sim.fluid, sim.neighbors
-    _kernel_curl(f.n, f[velocity], f["m"], f["rho"], nb.ff.nbr, nb.ff.start, nb.ff.grad, f[out])
+    _kernel_curl(f.n, f[velocity], f["V"], nb.ff.nbr, nb.ff.start, nb.ff.grad, f[out])
 
 
 @qd.kernel
-def _kernel_dissipated(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), rho: qd.template(),
-                       nbr: qd.template(), off: qd.template(), gw: qd.template(), h: qd.f32, dt: qd.f32, nu: qd.f32,
-                       eq2: qd.i32, w_prev: qd.template(), dw: qd.template()):
+def _kernel_dissipated(n: qd.i32, v: qd.template(), vol: qd.template(), nbr: qd.template(), off: qd.template(),
+                       gw: qd.template(), lw: qd.template(), dt: qd.f32, nu: qd.f32, eq2: qd.i32,
+                       w_prev: qd.template(), dw: qd.template()):
+    # gw, lw: the list's stored gradW_ij and the factor with x_ij / (r^2 + 0.01 h^2) = lw gradW_ij
     c = 2.0 * (DIM + 2.0)
-    eps = EPS_H2 * h * h
     for i in range(n):
-        xi = x[i]
         vi = v[i]
         wi = w_prev[i]
         act = qd.Vector([0.0, 0.0, 0.0])
@@ -78,14 +76,12 @@ def _kernel_dissipated(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.temp
         lap = qd.Vector([0.0, 0.0, 0.0])
         for k in range(off[i], off[i + 1]):
             j = nbr[k]
-            d = xi - x[j]
-            r2 = d.dot(d)
             g = gw[k]
-            vj = m[j] / rho[j]
+            vj = vol[j]
             act += vj * (vi - v[j]).cross(g)
             # (v_j - v_i) (x) g applied to w_i is (v_j - v_i) (g . w_i)
             stretch += vj * (v[j] - vi) * g.dot(wi)
-            lap += vj * (wi - w_prev[j]).dot(d) / (r2 + eps) * g
+            lap += vj * (wi - w_prev[j]).dot(g) * lw[k] * g
         ideal = wi
         if eq2:
             ideal = wi + dt * (stretch + nu * c * lap)
@@ -95,8 +91,8 @@ def _kernel_dissipated(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.temp
 def dissipated_vorticity(sim, dt: float, nu: float, eq2: bool, w_prev: str = "omega_prev", out: str = "delta_omega"):
     """R1: out = omega_ideal - curl(v) from the stored vorticity ``w_prev``."""
     f, nb = sim.fluid, sim.neighbors
-    _kernel_dissipated(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.start, nb.ff.grad, sim.h, dt, nu,
-                       int(eq2), f[w_prev], f[out])
+    _kernel_dissipated(f.n, f["v"], f["V"], nb.ff.nbr, nb.ff.start, nb.ff.grad, nb.ff.lap, dt, nu, int(eq2),
+                       f[w_prev], f[out])
 
 
 @qd.kernel
@@ -187,7 +183,7 @@ class VorticityRestoring:
     def start_fresh(self, sim):
         """omega_prev = curl of the current velocity for the particles flagged fresh."""
         f, nb = sim.fluid, sim.neighbors
-        _kernel_curl_fresh(f.n, f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.start, nb.ff.grad, f["omega_prev"],
+        _kernel_curl_fresh(f.n, f["v"], f["V"], nb.ff.nbr, nb.ff.start, nb.ff.grad, f["omega_prev"],
                            f["vorticity_fresh"])
 
     def initialise(self, sim):
