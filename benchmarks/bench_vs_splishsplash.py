@@ -128,7 +128,8 @@ def _run(code, args, env):
 
 
 def _combine(runs):
-    """The first run's results with ms the median over the runs (and each run's ms kept), RSS the largest."""
+    """The first run's results with ms and start-up the medians over the runs (each run's ms kept), RSS the
+    largest."""
     ok = [r for r in runs if "ms" in r]
     if not ok:
         return runs[0]
@@ -136,6 +137,8 @@ def _combine(runs):
     out["ms_runs"] = [r["ms"] for r in ok]
     out["ms"] = statistics.median(out["ms_runs"])
     out["rss_mb"] = max(r["rss_mb"] for r in ok)
+    if "startup_s" in out:                   # the first run may have compiled the kernels
+        out["startup_s"] = statistics.median(r["startup_s"] for r in ok)
     return out
 
 
