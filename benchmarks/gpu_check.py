@@ -78,18 +78,27 @@ def cmd_time(scene: str, steps: int, warmup: int) -> int:
     t0 = time.perf_counter()
     sim = rankine.build(rankine.load_scene(scene))
     build_s = time.perf_counter() - t0
-    for _ in range(warmup):
-        sim.step()
+    failed = None
     rows = []
     t0 = time.perf_counter()
-    for _ in range(steps):
-        rows.append(sim.step())
+    try:
+        for _ in range(warmup):
+            sim.step()
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            rows.append(sim.step())
+    except rankine.InstabilityError as exc:       # the full-resolution propeller stops at step 12 (README)
+        failed = str(exc).splitlines()[0]
     backend.sync()
     wall = time.perf_counter() - t0
+    if not rows:
+        print(json.dumps({"scene": scene, "fluid": sim.fluid.n, "failed": failed}), flush=True)
+        return 1
     ms = np.array([r["step_ms"] for r in rows])
     stages = {k[3:]: float(np.median([r[k] for r in rows])) for k in rows[0] if k.startswith("ms_")}
     print(json.dumps({"scene": scene, "fluid": sim.fluid.n, "boundary": sim.boundary.n, "build_s": round(build_s, 1),
-                      "steps_per_s": round(steps / wall, 2), "median_ms": round(float(np.median(ms)), 2),
+                      "steps_timed": len(rows), "failed": failed,
+                      "steps_per_s": round(len(rows) / wall, 2), "median_ms": round(float(np.median(ms)), 2),
                       "dt_ms": round(1e3 * float(np.median([r["dt"] for r in rows])), 3),
                       "iterations": round(float(np.mean([r["pressure_iterations"] + r["divergence_iterations"]
                                                           for r in rows])), 1),
