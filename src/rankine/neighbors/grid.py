@@ -165,8 +165,9 @@ class NeighborList:
     The neighbours of particle i are nbr[start[i] .. start[i + 1]); with ``gradients`` the list
     also holds grad[k] = gradW(x_i - y_nbr[k]) and lap[k] (x_ij / (r^2 + 0.01 h^2) = lap[k] grad[k],
     for the Laplacians) at the positions it was built from, which every pass of a step reuses
-    (positions do not change between the neighbour search and the advection). Built in two walks over the 27 cells (count, prefix sum, fill); the pair
-    storage grows by a quarter when a build needs more.
+    (positions do not change between the neighbour search and the advection). Built in two walks
+    over the 27 cells (count, prefix sum, fill); the pair storage grows by a quarter when a build
+    needs more.
     """
 
     def __init__(self, capacity: int, gradients: bool = True):
@@ -193,16 +194,18 @@ class NeighborList:
         if n > self.capacity:
             self._alloc_particles(int(n * 1.25) + 16)
         lo, inv, dims = grid.args
-        walk = (n, x, grid.sorted_x, int(same), grid.h, lo, inv, dims, grid.start, grid.order, self.cnt, self.start,
-                self.nbr)
-        self.max_count = int(_kernel_walk(*walk, self.grad, self.lap, 0))
+
+        def walk(mode: int) -> int:
+            return int(_kernel_walk(n, x, grid.sorted_x, int(same), grid.h, lo, inv, dims, grid.start, grid.order,
+                                    self.cnt, self.start, self.nbr, self.grad, self.lap, mode))
+
+        self.max_count = walk(0)
         self.pairs = self.scan(self.cnt, self.start, n)
         if self.pairs > self.pair_capacity:
             self._alloc_pairs(int(self.pairs * 1.25) + 1024)
-            walk = walk[:-1] + (self.nbr,)
-        _kernel_walk(*walk, self.grad, self.lap, 2 if self.gradients else 1)
+        walk(2 if self.gradients else 1)
 
-    def clear(self, n: int):
+    def clear(self):
         """No particle has neighbours (a scene without boundary samples)."""
         self.start.fill(0)
         self.cnt.fill(0)

@@ -24,4 +24,4 @@ class NeighborSearch:
         if boundary.n:
             self.fb.build(n, fluid["x"], boundary.grid, same=False)
         else:
-            self.fb.clear(n)
+            self.fb.clear()
