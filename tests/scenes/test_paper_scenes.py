@@ -11,12 +11,15 @@ from rankine.geometry.sampling import inside_mesh
 from rankine.scene.load import builtin_scenes, load_scene
 
 CI = ["Configuration.particleRadius=0.025"]
+# the propeller and stirring files cap the step at 1 ms for their 67-72 layer columns; at CI scale (11-12
+# layers) 4 ms is stable and lets the runs reach the blades' entry into the water and the stirred flow
+CI_SCENE = {name: CI + ["Configuration.cflMaxTimeStepSize=0.004"] for name in ("propeller", "stirring")}
 STEPS = {"tunnel_hemisphere": 400, "propeller": 400, "stirring": 300}
 
 
 @functools.cache
 def run(name):
-    ld = load_scene(name, CI)
+    ld = load_scene(name, CI_SCENE.get(name, CI))
     sim = rankine.build(ld)
     n0 = sim.fluid.n
     rows = [sim.step() for _ in range(STEPS[name])]
@@ -81,7 +84,7 @@ def test_spinning_propeller_does_not_let_fluid_through_its_blades():
     """The propeller submerged and spinning from the start (5 rad/s: blade tips at 1.25 m/s, blades
     0.015 m thick at r = 0.025 m): no fluid particle inside a blade or the hub at any checked step,
     the CFL step resolving the tip speed, and the water turning clockwise with it."""
-    ld = load_scene("propeller", CI + ["RigidBodies.1.translation=[0, 0.3, 0]",
+    ld = load_scene("propeller", CI_SCENE["propeller"] + ["RigidBodies.1.translation=[0, 0.3, 0]",
                                        'RigidBodies.1.animation.phases=[{"angularVelocity": -5.0}]'])
     sim = rankine.build(ld)
     for k in range(150):

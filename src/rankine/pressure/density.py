@@ -56,10 +56,14 @@ def velocity_divergence(i, v, m, nbr, off, g, vb, vol, nbrb, offb, gb, rho0: qd.
 @qd.kernel
 def _kernel_pressure_velocity(n: qd.i32, v: qd.template(), m: qd.template(), nbr: qd.template(), off: qd.template(),
                               g: qd.template(), vol: qd.template(), nbrb: qd.template(), offb: qd.template(),
-                              gb: qd.template(), rho0: qd.f32, dt: qd.f32, kappa: qd.template()):
-    # v_i -= dt (sum_j m_j (k_i + k_j) gradW_ij + sum_b rho0 V_b k_i gradW_ib)   ([BK17] eqs. 10-11)
+                              gb: qd.template(), rho0: qd.f32, dt: qd.f32, kappa: qd.template(), total: qd.template(),
+                              accumulate: qd.i32):
+    # v_i -= dt (sum_j m_j (k_i + k_j) gradW_ij + sum_b rho0 V_b k_i gradW_ib)   ([BK17] eqs. 10-11);
+    # with accumulate, also total_i += k_i (DFSPH's sum over the step, in the same pass)
     for i in range(n):
         ki = kappa[i]
+        if accumulate:
+            total[i] += ki
         acc = qd.Vector([0.0, 0.0, 0.0])
         for k in range(off[i], off[i + 1]):
             j = nbr[k]
@@ -69,8 +73,10 @@ def _kernel_pressure_velocity(n: qd.i32, v: qd.template(), m: qd.template(), nbr
         v[i] -= dt * acc
 
 
-def apply_pressure(sim, kappa):
-    """v += dt a_p(kappa) for the field ``kappa`` = p / rho^2 (in the fluid set)."""
+def apply_pressure(sim, kappa, total=None):
+    """v += dt a_p(kappa) for the field ``kappa`` = p / rho^2 (in the fluid set); with ``total``, also
+    total += kappa."""
     f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
     _kernel_pressure_velocity(f.n, f["v"], f["m"], nb.ff.nbr, nb.ff.start, nb.ff.grad, b["volume"], nb.fb.nbr,
-                              nb.fb.start, nb.fb.grad, sim.rho0, sim.dt, kappa)
+                              nb.fb.start, nb.fb.grad, sim.rho0, sim.dt, kappa, kappa if total is None else total,
+                              int(total is not None))

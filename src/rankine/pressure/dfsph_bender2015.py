@@ -81,12 +81,6 @@ def _kernel_kappa(n: qd.i32, v: qd.template(), m: qd.template(), nbr: qd.templat
 
 
 @qd.kernel
-def _kernel_accumulate(n: qd.i32, kappa: qd.template(), total: qd.template()):
-    for i in range(n):
-        total[i] += kappa[i]
-
-
-@qd.kernel
 def _kernel_warm_start(n: qd.i32, total: qd.template(), kappa: qd.template(), factor: qd.f32):
     for i in range(n):
         kappa[i] = factor * total[i]
@@ -134,8 +128,7 @@ class DFSPH(PressureSolver):
             it += 1
 
     def _apply(self, sim, total):
-        apply_pressure(sim, sim.fluid["kappa"])
-        _kernel_accumulate(sim.fluid.n, sim.fluid["kappa"], total)
+        apply_pressure(sim, sim.fluid["kappa"], total)
 
     def pre_forces(self, sim):
         f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
