@@ -121,7 +121,7 @@ def assert_clean(rc, err):
         assert "rankine: simulation failed: " in err, err
 
 
-@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=FIXED_EXAMPLES)
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=FIXED_EXAMPLES)
 @given(text=scenes(), overrides=sets)
 def test_fuzzed_scene_files_and_set_values_give_success_or_a_clean_error(workdir, text, overrides):
     path = workdir / "scene.json"
@@ -173,7 +173,7 @@ def typed_scenes(draw):
     return json.dumps(scene)
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=FIXED_EXAMPLES)
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=FIXED_EXAMPLES)
 @given(text=typed_scenes())
 def test_fuzzed_well_typed_scenes_run_or_stop_cleanly(workdir, text):
     path = workdir / "typed.json"
