@@ -45,7 +45,7 @@ import math
 
 import quadrants as qd
 
-from .vorticity import CUTOFF_BAND, VorticityRestoring, add_velocity
+from .vorticity import CUTOFF_BAND, VorticityRestoring
 
 ALPHA_OSEEN = 1.25643
 GAIN_BOUND = 2.24          # largest per-step gain / (r_c/d)^2 on a lattice (Gaussian blob, sigma = 2d)
@@ -74,9 +74,13 @@ def gain_bound(rc: float, spacing: float) -> float:
 
 @qd.kernel
 def _kernel_induced_velocity(n: qd.i32, x: qd.template(), nbr: qd.template(), off: qd.template(), h: qd.f32,
-                             rc: qd.f32, core: qd.i32, dw: qd.template(), du: qd.template()):
+                             rc: qd.f32, core: qd.i32, dw: qd.template(), du: qd.template(), v: qd.template(),
+                             m: qd.template()) -> qd.f64:
+    # R3 and R4 in one pass (delta_u reads positions and delta_omega only, so v can change here);
+    # returns the kinetic energy added, sum m (v . du + |du|^2 / 2)
     rc2 = rc * rc
     cut2 = (h * (1.0 - CUTOFF_BAND)) ** 2
+    e = qd.f64(0.0)
     for i in range(n):
         xi = x[i]
         u = qd.Vector([0.0, 0.0, 0.0])
@@ -88,6 +92,9 @@ def _kernel_induced_velocity(n: qd.i32, x: qd.template(), nbr: qd.template(), of
             phi = qd.select(core != 0 and r2 <= rc2, 1.0, rc2 / r2)
             u += qd.select(r2 < cut2, phi, 0.0) * (0.5 * dw[j]).cross(d)
         du[i] = u
+        e += qd.f64(m[i] * (v[i].dot(u) + 0.5 * u.dot(u)))
+        v[i] += u
+    return e
 
 
 class RankineRefinement(VorticityRestoring):
@@ -116,11 +123,12 @@ class RankineRefinement(VorticityRestoring):
 
     ideal_nu = diffusion
 
-    def induced_velocity(self, sim, rc: float):
-        """R3: delta_u from the field delta_omega with core radius rc."""
+    def induced_velocity(self, sim, rc: float) -> float:
+        """R3 + R4: delta_u from the field delta_omega with core radius rc, added to v; returns the kinetic
+        energy added [J]."""
         f, nb = sim.fluid, sim.neighbors
-        _kernel_induced_velocity(f.n, f["x"], nb.ff.nbr, nb.ff.start, sim.h, rc, int(self.core), f["delta_omega"],
-                                 f["delta_u"])
+        return float(_kernel_induced_velocity(f.n, f["x"], nb.ff.nbr, nb.ff.start, sim.h, rc, int(self.core),
+                                              f["delta_omega"], f["delta_u"], f["v"], f["m"]))
 
     def refine(self, sim, dt: float) -> float:
         """R2-R4; beta = 0 (r_c = 0) leaves v untouched."""
@@ -129,5 +137,4 @@ class RankineRefinement(VorticityRestoring):
         if rc <= 0.0:
             sim.fluid["delta_u"].fill(0.0)
             return 0.0
-        self.induced_velocity(sim, rc)
-        return add_velocity(sim, "delta_u")
+        return self.induced_velocity(sim, rc)
