@@ -47,6 +47,22 @@ def grad_w_factor(r: qd.f32, h: qd.f32) -> qd.f32:
 
 
 @qd.func
+def grad_w_factor_inv(r2: qd.f32, inv_h: qd.f32, gl: qd.f32) -> qd.f32:
+    """grad_w_factor from r^2 with 1 / h and gl = 48 / (pi h^4) precomputed: one square root and, outside
+    the inner half of the support, one division (f = gl (3q - 2) for q <= 1/2 needs none)."""
+    r = qd.sqrt(r2)
+    q = r * inv_h
+    f = 0.0
+    if r > 1.0e-9 and q <= 1.0:
+        if q <= 0.5:
+            f = gl * (3.0 * q - 2.0) * inv_h
+        else:
+            t = 1.0 - q
+            f = -gl * t * t / r
+    return f
+
+
+@qd.func
 def grad_w(rij, r: qd.f32, h: qd.f32):
     """grad_{x_i} W(x_i - x_j): rij = x_i - x_j, r = |rij|."""
     return grad_w_factor(r, h) * rij

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import quadrants as qd
 
-from ..kernels.cubic_spline import LAPLACIAN_EPS, grad_w_factor
+from ..kernels.cubic_spline import LAPLACIAN_EPS, PI, grad_w_factor_inv
 from ..kernels.reduce import ExclusiveScan
 
 vec3 = qd.types.vector(3, qd.f32)
@@ -83,6 +83,8 @@ def _kernel_walk(n: qd.i32, x: qd.template(), ys: qd.template(), same: qd.i32, h
     so that the Laplacians' x_ij / (r^2 + eps h^2) is lap gradW_ij (0 where gradW vanishes)."""
     h2 = h * h
     eps = LAPLACIAN_EPS * h2
+    inv_h = 1.0 / h
+    gl = 48.0 / (PI * h2 * h2)          # the gradient's constant 48 / (pi h^3), over h
     most = 0
     for i in range(n):
         xi = x[i]
@@ -106,7 +108,7 @@ def _kernel_walk(n: qd.i32, x: qd.template(), ys: qd.template(), same: qd.i32, h
                             if same == 0 or j != i:
                                 nbr[k] = j
                                 if qd.static(mode == 2):
-                                    fw = grad_w_factor(qd.sqrt(r2), h)
+                                    fw = grad_w_factor_inv(r2, inv_h, gl)
                                     grad[k] = fw * d
                                     lap[k] = 0.0
                                     if fw != 0.0:
