@@ -63,7 +63,7 @@ def test_stream_function_refinement_gain():
     dw[:, 2] = np.exp(-np.sum((pr.x - c) ** 2, 1) / (2 * D) ** 2)
     f, nb = sim.fluid, sim.neighbors
     f.set_numpy("delta_omega", dw.astype(np.float32))
-    _kernel_stream(f.n, f["x"], f["m"], f["rho"], nb.ff.nbr, nb.ff.start, sim.h, f["delta_omega"], f["psi"])
+    _kernel_stream(f.n, f["x"], f["m"], f["rho"], nb.ff.nbr, nb.ff.span, sim.h, f["delta_omega"], f["psi"])
     compute_curl(sim, "psi", "delta_u")
     du = f.numpy("delta_u").astype(np.float64)
     assert pr.curl(du)[centre_index(pr.x), 2] == pytest.approx(0.362, abs=0.01)

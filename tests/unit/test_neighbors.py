@@ -41,7 +41,23 @@ def test_fluid_fluid_and_fluid_boundary_lists_match_brute_force():
         ref = _pairs_reference(x, other, h, same)
         d = np.linalg.norm(x[[a for a, _ in got ^ ref]] - other[[b for _, b in got ^ ref]], axis=1) if got ^ ref else []
         assert all(abs(v - h) < 1e-5 for v in d), f"{len(got ^ ref)} pairs differ away from r = h"
-    assert ff.max_count == np.diff(ff.start.to_numpy()[: len(x) + 1]).max()
+    span = ff.span.to_numpy()[: len(x)]
+    assert ff.max_count == (span[:, 1] - span[:, 0]).max()
+    # a second build reuses the rooms of the first (count + slack): same pairs in the same order
+    before = ff.numpy_pairs(len(x))
+    refills = ff.refills
+    ff.build(len(x), xf, gx, same=True)
+    after = ff.numpy_pairs(len(x))
+    assert ff.refills == refills and all(np.array_equal(a, b) for a, b in zip(before, after))
+    # squeezed to half the size, every count outgrows its room: the second walk places the runs again
+    xq = (0.5 * x).astype(np.float32)
+    gq = UniformGrid([0, 0, 0], [1, 1, 1], h, len(x)); gq.build(len(x), _field(xq))
+    ff.build(len(x), _field(xq), gq, same=True)
+    assert ff.refills == refills + 1
+    i, j = ff.numpy_pairs(len(x))
+    got, ref = set(zip(i.tolist(), j.tolist())), _pairs_reference(xq, xq, h, True)
+    assert len(ref) > 6 * len(before[0])
+    assert all(abs(np.linalg.norm(xq[a] - xq[b]) - h) < 1e-5 for a, b in got ^ ref)
 
 
 def test_permute_moves_every_persistent_field_together():

@@ -48,17 +48,18 @@ def test_lists_and_stored_gradients_match_brute_force(sim):
     xb = sim.boundary.set.numpy("x").astype(np.float64)
     for lst, y, same in ((sim.neighbors.ff, x, True), (sim.neighbors.fb, xb, False)):
         i, j = lst.numpy_pairs(n)
+        _, k = lst.numpy_slots(n)
         ri, rj = _pairs(x, y, h, same)
         got, ref = set(zip(i.tolist(), j.tolist())), set(zip(ri.tolist(), rj.tolist()))
         diff = got ^ ref
         assert all(abs(np.linalg.norm(x[a] - y[b]) - h) < 1e-5 for a, b in diff), f"{len(diff)} pairs differ"
         assert len(ref) > 10 * n if same else len(ref) > n
-        g = lst.grad.to_numpy()[: len(i)]
+        g = lst.grad.to_numpy()[k]
         np.testing.assert_allclose(g, grad_w_np(x[i] - y[j], h), rtol=1e-3, atol=1e-4 * np.abs(g).max())
         # the Laplacians' x_ij / (r^2 + 0.01 h^2) from the stored factor
         xij = x[i] - y[j]
         ref = xij / (np.einsum("ij,ij->i", xij, xij) + 0.01 * h * h)[:, None]
-        got = lst.lap.to_numpy()[: len(i), None] * g
+        got = lst.lap.to_numpy()[k, None] * g
         inside = np.linalg.norm(xij, axis=1) < 0.999 * h          # gradW, hence the product, vanishes at h
         np.testing.assert_allclose(got[inside], ref[inside], rtol=2e-3, atol=1e-4 * np.abs(ref).max())
 
@@ -91,13 +92,13 @@ def test_dfsph_passes_match_numpy_sums(sim):
     kappa = rng.uniform(0, 2e-3, n)
     alpha_ref, div_ref, dv_ref = _reference(sim, kappa)
 
-    _kernel_factor(n, f["m"], nb.ff.nbr, nb.ff.start, nb.ff.grad, b["volume"], nb.fb.nbr, nb.fb.start, nb.fb.grad,
+    _kernel_factor(n, f["m"], nb.ff.nbr, nb.ff.span, nb.ff.grad, b["volume"], nb.fb.nbr, nb.fb.span, nb.fb.grad,
                    sim.rho0, f["alpha"])
     alpha = f.numpy("alpha")
     np.testing.assert_allclose(alpha, alpha_ref, rtol=2e-3)
 
     # the divergence mode's kappa is dt max(D rho/Dt, 0) alpha / dt^2: D rho/Dt read back from it
-    _kernel_kappa(n, f["v"], f["m"], nb.ff.nbr, nb.ff.start, nb.ff.grad, b["v"], b["volume"], nb.fb.nbr, nb.fb.start,
+    _kernel_kappa(n, f["v"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.grad, b["v"], b["volume"], nb.fb.nbr, nb.fb.span,
                   nb.fb.grad, sim.rho0, dt, f["rho"], f["alpha"], f["kappa"], 1, 0)
     got = f.numpy("kappa") * dt / np.maximum(alpha, 1e-30)
     ref = np.maximum(div_ref, 0.0)

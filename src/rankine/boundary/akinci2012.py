@@ -28,7 +28,7 @@ def _kernel_volume(n: qd.i32, xb: qd.template(), group: qd.template(), nbr: qd.t
     # [AIA+12] eq. 4: V_b = 1 / sum_k W_bk over boundary samples of the same group (self term included)
     for b in range(n):
         s = w(0.0, h)
-        for k in range(off[b], off[b + 1]):
+        for k in range(off[b][0], off[b][1]):
             j = nbr[k]
             if group[j] == group[b]:
                 s += w((xb[b] - xb[j]).norm(), h)
@@ -69,6 +69,6 @@ class Boundary:
             return
         x = self.set["x"]
         self.grid.build(self.n, x)
-        among = NeighborList(self.n, gradients=False)   # boundary-boundary pairs, only needed here
+        among = NeighborList(self.n, gradients=False, slack=None)   # boundary-boundary pairs, only needed here
         among.build(self.n, x, self.grid, same=True)
-        _kernel_volume(self.n, x, self.set["group"], among.nbr, among.start, self.h, self.set["volume"])
+        _kernel_volume(self.n, x, self.set["group"], among.nbr, among.span, self.h, self.set["volume"])

@@ -24,13 +24,13 @@ def _kernel_viscosity(n: qd.i32, v: qd.template(), vf: qd.template(), rho: qd.te
     for i in range(n):
         vi = v[i]
         acc = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(off[i], off[i + 1]):
+        for k in range(off[i][0], off[i][1]):
             j = nbr[k]
             g = gw[k]
             acc += vf[j] * (vi - v[j]).dot(g) * lw[k] * g
         accb = qd.Vector([0.0, 0.0, 0.0])
         if nu_b > 0.0:
-            for k in range(offb[i], offb[i + 1]):
+            for k in range(offb[i][0], offb[i][1]):
                 b = nbrb[k]
                 g = gwb[k]
                 accb += (rho0 * vol[b] / rho[i]) * (vi - vb[b]).dot(g) * lwb[k] * g
@@ -50,5 +50,5 @@ class StandardViscosity:
 
     def apply(self, sim):
         f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
-        _kernel_viscosity(f.n, f["v"], f["V"], f["rho"], nb.ff.nbr, nb.ff.start, nb.ff.grad, nb.ff.lap, b["v"],
-                          b["volume"], nb.fb.nbr, nb.fb.start, nb.fb.grad, nb.fb.lap, sim.rho0, self.nu, self.nu_b, f["a"])
+        _kernel_viscosity(f.n, f["v"], f["V"], f["rho"], nb.ff.nbr, nb.ff.span, nb.ff.grad, nb.ff.lap, b["v"],
+                          b["volume"], nb.fb.nbr, nb.fb.span, nb.fb.grad, nb.fb.lap, sim.rho0, self.nu, self.nu_b, f["a"])

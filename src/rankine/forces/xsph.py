@@ -20,11 +20,11 @@ def _kernel_xsph(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template()
         xi = x[i]
         vi = v[i]
         acc = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(off[i], off[i + 1]):
+        for k in range(off[i][0], off[i][1]):
             j = nbr[k]
             acc += c * (m[j] / rho[j]) * (v[j] - vi) * w((xi - x[j]).norm(), h)
         if cb > 0.0:
-            for k in range(offb[i], offb[i + 1]):
+            for k in range(offb[i][0], offb[i][1]):
                 b = nbrb[k]
                 acc += cb * (rho0 * vol[b] / rho[i]) * (vb[b] - vi) * w((xi - xb[b]).norm(), h)
         a[i] += acc / dt

@@ -20,6 +20,7 @@ from ..kernels.reduce import ExclusiveScan
 
 vec3 = qd.types.vector(3, qd.f32)
 ivec3 = qd.types.vector(3, qd.i32)
+ivec2 = qd.types.vector(2, qd.i32)
 
 
 @qd.func
@@ -74,24 +75,30 @@ def _kernel_gather_sorted(n: qd.i32, x: qd.template(), order: qd.template(), xs:
 @qd.kernel
 def _kernel_walk(n: qd.i32, x: qd.template(), ys: qd.template(), same: qd.i32, h: qd.f32,
                  lo: vec3, inv_cell: qd.f32, dims: ivec3, cstart: qd.template(), order: qd.template(),
-                 cnt: qd.template(), start: qd.template(), nbr: qd.template(), grad: qd.template(),
-                 lap: qd.template(), mode: qd.template()) -> qd.i32:
+                 cnt: qd.template(), start: qd.template(), span: qd.template(), nbr: qd.template(),
+                 grad: qd.template(), lap: qd.template(), mode: qd.template()) -> ivec2:
     """Walk the 27 cells around each x[i] over the grid's particles (ys: their positions in cell
-    order; same = 1: the grid holds x itself, skip self). mode 0: cnt[i] = number of neighbours
-    (r < h), returns the largest (branch-free: self is counted and taken off); mode 1: write their
-    indices from start[i] on; mode 2: also gradW(x_i - y_j) = f x_ij and lap = 1 / (f (r^2 + eps h^2)),
-    so that the Laplacians' x_ij / (r^2 + eps h^2) is lap gradW_ij (0 where gradW vanishes)."""
+    order; same = 1: the grid holds x itself, skip self). mode 0: cnt[i] = the number of neighbours
+    (r < h), branch-free (self is counted and taken off). mode 1: write the neighbours of i into its
+    room start[i] .. start[i + 1], as many as fit, cnt[i] = how many there are (all of them), span[i] =
+    the part written; mode 2: also gradW(x_i - y_j) = f x_ij and
+    lap = 1 / (f (r^2 + eps h^2)), so that the Laplacians' x_ij / (r^2 + eps h^2) is lap gradW_ij (0
+    where gradW vanishes). Returns (the largest count, the number of particles whose room was short)."""
     h2 = h * h
     eps = LAPLACIAN_EPS * h2
     inv_h = 1.0 / h
     gl = 48.0 / (PI * h2 * h2)          # the gradient's constant 48 / (pi h^3), over h
     most = 0
+    short = 0
     for i in range(n):
         xi = x[i]
         c = _cell3(xi, lo, inv_cell, dims)
-        k = 0
+        k0 = 0
+        room = 0
         if qd.static(mode > 0):
-            k = start[i]
+            k0 = start[i]
+            room = start[i + 1]
+        k = k0
         for gx in range(qd.max(c[0] - 1, 0), qd.min(c[0] + 2, dims[0])):
             for gy in range(qd.max(c[1] - 1, 0), qd.min(c[1] + 2, dims[1])):
                 base = (gx * dims[1] + gy) * dims[2]
@@ -102,10 +109,10 @@ def _kernel_walk(n: qd.i32, x: qd.template(), ys: qd.template(), same: qd.i32, h
                     r2 = d.dot(d)
                     if qd.static(mode == 0):
                         k += qd.select(r2 < h2, 1, 0)
-                    else:
-                        if r2 < h2:
-                            j = order[s]
-                            if same == 0 or j != i:
+                    elif r2 < h2:
+                        j = order[s]
+                        if same == 0 or j != i:
+                            if k < room:
                                 nbr[k] = j
                                 if qd.static(mode == 2):
                                     fw = grad_w_factor_inv(r2, inv_h, gl)
@@ -113,12 +120,28 @@ def _kernel_walk(n: qd.i32, x: qd.template(), ys: qd.template(), same: qd.i32, h
                                     lap[k] = 0.0
                                     if fw != 0.0:
                                         lap[k] = 1.0 / (fw * (r2 + eps))
-                                k += 1
+                            k += 1
         if qd.static(mode == 0):
             k -= same
-            cnt[i] = k
-            qd.atomic_max(most, k)
-    return most
+        count = k - k0
+        cnt[i] = count
+        qd.atomic_max(most, count)
+        if qd.static(mode > 0):
+            span[i] = ivec2(k0, k0 + qd.min(count, room - k0))
+            if count > room - k0:
+                short += 1
+    return ivec2(most, short)
+
+
+@qd.kernel
+def _kernel_room(n: qd.i32, known: qd.i32, cnt: qd.template(), fallback: qd.i32, slack: qd.i32,
+                 room: qd.template()):
+    # the room of each particle's run: its count at the last build plus slack (fallback for new particles)
+    for i in range(n):
+        c = fallback
+        if i < known:
+            c = cnt[i]
+        room[i] = c + slack
 
 
 class UniformGrid:
@@ -162,28 +185,38 @@ class UniformGrid:
 
 
 class NeighborList:
-    """Compressed neighbour list (CSR) of the first n particles of x among the particles of a grid.
+    """Compressed neighbour list of the first n particles of x among the particles of a grid.
 
-    The neighbours of particle i are nbr[start[i] .. start[i + 1]); with ``gradients`` the list
+    The neighbours of particle i are nbr[span[i][0] .. span[i][1]); with ``gradients`` the list
     also holds grad[k] = gradW(x_i - y_nbr[k]) and lap[k] (x_ij / (r^2 + 0.01 h^2) = lap[k] grad[k],
     for the Laplacians) at the positions it was built from, which every pass of a step reuses
-    (positions do not change between the neighbour search and the advection). Built in two walks
-    over the 27 cells (count, prefix sum, fill); the pair storage grows by a quarter when a build
-    needs more.
+    (positions do not change between the neighbour search and the advection). Each particle's run
+    has room for its count at the last build plus ``slack`` entries (fluid-fluid counts change little
+    from one step to the next), so one walk over the 27 cells both counts and fills; when some
+    particle's room was short, a prefix sum of the true counts places the runs again and a second
+    walk fills them. A run lists its neighbours in the same order either way. The pair
+    storage grows by a quarter when a build needs more. With ``slack`` None every build counts
+    first (a walk without writes), then fills: for lists whose counts jump, like the fluid-boundary
+    list (a particle reaching a wall).
     """
 
-    def __init__(self, capacity: int, gradients: bool = True):
+    def __init__(self, capacity: int, gradients: bool = True, slack: int | None = 4):
         self.gradients = bool(gradients)
+        self.slack = slack
         self.scan = ExclusiveScan()
         self.max_count = 0
-        self.pairs = 0
+        self.known = 0               # particles whose count of the last build is in cnt
+        self.refills = 0             # builds that needed the second walk
         self._alloc_particles(capacity)
         self._alloc_pairs(16)
 
     def _alloc_particles(self, capacity: int):
         self.capacity = max(int(capacity), 1)
         self.cnt = qd.field(qd.i32, shape=self.capacity)
+        self.room = qd.field(qd.i32, shape=self.capacity if self.slack is not None else 1)
         self.start = qd.field(qd.i32, shape=self.capacity + 1)
+        self.span = qd.Vector.field(2, qd.i32, shape=self.capacity)
+        self.known = 0
 
     def _alloc_pairs(self, pairs: int):
         self.pair_capacity = max(int(pairs), 1)
@@ -191,31 +224,50 @@ class NeighborList:
         self.grad = qd.Vector.field(3, qd.f32, shape=self.pair_capacity if self.gradients else 1)
         self.lap = qd.field(qd.f32, shape=self.pair_capacity if self.gradients else 1)
 
+    def _fit(self, total: int):
+        if total > self.pair_capacity:
+            self._alloc_pairs(int(total * 1.25) + 1024)
+
     def build(self, n: int, x, grid: UniformGrid, same: bool):
         """Neighbours of x[0..n) among the particles the grid was built from (same: the grid holds x)."""
         if n > self.capacity:
             self._alloc_particles(int(n * 1.25) + 16)
         lo, inv, dims = grid.args
 
-        def walk(mode: int) -> int:
-            return int(_kernel_walk(n, x, grid.sorted_x, int(same), grid.h, lo, inv, dims, grid.start, grid.order,
-                                    self.cnt, self.start, self.nbr, self.grad, self.lap, mode))
+        def walk(mode: int) -> tuple[int, int]:
+            r = _kernel_walk(n, x, grid.sorted_x, int(same), grid.h, lo, inv, dims, grid.start, grid.order,
+                             self.cnt, self.start, self.span, self.nbr, self.grad, self.lap, mode)
+            return int(r[0]), int(r[1])
 
-        self.max_count = walk(0)
-        self.pairs = self.scan(self.cnt, self.start, n)
-        if self.pairs > self.pair_capacity:
-            self._alloc_pairs(int(self.pairs * 1.25) + 1024)
-        walk(2 if self.gradients else 1)
+        fill = 2 if self.gradients else 1
+        short = 1
+        if self.slack is not None and self.known:
+            _kernel_room(n, min(self.known, n), self.cnt, self.max_count, self.slack, self.room)
+            self._fit(self.scan(self.room, self.start, n))
+            self.max_count, short = walk(fill)
+            self.refills += short > 0
+        if short:
+            if self.slack is None or not self.known:
+                self.max_count, _ = walk(0)
+            self._fit(self.scan(self.cnt, self.start, n))
+            walk(fill)
+        self.known = n
 
     def clear(self):
         """No particle has neighbours (a scene without boundary samples)."""
-        self.start.fill(0)
+        self.span.fill(0)
         self.cnt.fill(0)
-        self.max_count = self.pairs = 0
+        self.max_count = self.known = 0
+
+    def numpy_slots(self, n: int):
+        """(i, k): every listed pair's particle and its slot in nbr / grad / lap, for tests."""
+        span = self.span.to_numpy()[:n].astype(np.int64).reshape(n, 2)
+        length = span[:, 1] - span[:, 0]
+        i = np.repeat(np.arange(n), length)
+        first = np.repeat(span[:, 0] - np.concatenate([[0], np.cumsum(length)[:-1]]), length)
+        return i, first + np.arange(int(length.sum()))
 
     def numpy_pairs(self, n: int):
         """(i, j) arrays of all listed pairs, for tests."""
-        start = self.start.to_numpy()[: n + 1]
-        i = np.repeat(np.arange(n), np.diff(start))
-        j = self.nbr.to_numpy()[: start[-1]] if n else np.zeros(0, np.int32)
-        return i, j
+        i, k = self.numpy_slots(n)
+        return i, (self.nbr.to_numpy()[k] if len(k) else np.zeros(0, np.int32))

@@ -8,7 +8,7 @@ class NeighborSearch:
     def __init__(self, lo, hi, h: float, capacity: int, sort_interval: int = 25):
         self.grid = UniformGrid(lo, hi, h, capacity)
         self.ff = NeighborList(capacity)
-        self.fb = NeighborList(capacity)
+        self.fb = NeighborList(capacity, slack=None)   # counts jump when a particle reaches a wall
         self.sort_interval = int(sort_interval)
         self.steps = 0             # updates so far (the re-sort schedule; checkpointed)
 

@@ -22,10 +22,10 @@ def _kernel_density(n: qd.i32, x: qd.template(), m: qd.template(), nbr: qd.templ
     for i in range(n):
         xi = x[i]
         s = m[i] * w(0.0, h)
-        for k in range(off[i], off[i + 1]):
+        for k in range(off[i][0], off[i][1]):
             j = nbr[k]
             s += m[j] * w((xi - x[j]).norm(), h)
-        for k in range(offb[i], offb[i + 1]):
+        for k in range(offb[i][0], offb[i][1]):
             b = nbrb[k]
             s += rho0 * vol[b] * w((xi - xb[b]).norm(), h)
         rho[i] = s
@@ -34,7 +34,7 @@ def _kernel_density(n: qd.i32, x: qd.template(), m: qd.template(), nbr: qd.templ
 
 def compute_density(sim):
     f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
-    _kernel_density(f.n, f["x"], f["m"], nb.ff.nbr, nb.ff.start, b["x"], b["volume"], nb.fb.nbr, nb.fb.start,
+    _kernel_density(f.n, f["x"], f["m"], nb.ff.nbr, nb.ff.span, b["x"], b["volume"], nb.fb.nbr, nb.fb.span,
                     sim.h, sim.rho0, f["rho"], f["V"])
 
 
@@ -44,10 +44,10 @@ def velocity_divergence(i, v, m, nbr, off, g, vb, vol, nbrb, offb, gb, rho0: qd.
     (g, gb: the lists' stored gradients)"""
     vi = v[i]
     s = 0.0
-    for k in range(off[i], off[i + 1]):
+    for k in range(off[i][0], off[i][1]):
         j = nbr[k]
         s += m[j] * (vi - v[j]).dot(g[k])
-    for k in range(offb[i], offb[i + 1]):
+    for k in range(offb[i][0], offb[i][1]):
         b = nbrb[k]
         s += rho0 * vol[b] * (vi - vb[b]).dot(gb[k])
     return s
@@ -65,10 +65,10 @@ def _kernel_pressure_velocity(n: qd.i32, v: qd.template(), m: qd.template(), nbr
         if accumulate:
             total[i] += ki
         acc = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(off[i], off[i + 1]):
+        for k in range(off[i][0], off[i][1]):
             j = nbr[k]
             acc += m[j] * (ki + kappa[j]) * g[k]
-        for k in range(offb[i], offb[i + 1]):
+        for k in range(offb[i][0], offb[i][1]):
             acc += rho0 * vol[nbrb[k]] * ki * gb[k]
         v[i] -= dt * acc
 
@@ -77,6 +77,6 @@ def apply_pressure(sim, kappa, total=None):
     """v += dt a_p(kappa) for the field ``kappa`` = p / rho^2 (in the fluid set); with ``total``, also
     total += kappa."""
     f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
-    _kernel_pressure_velocity(f.n, f["v"], f["m"], nb.ff.nbr, nb.ff.start, nb.ff.grad, b["volume"], nb.fb.nbr,
-                              nb.fb.start, nb.fb.grad, sim.rho0, sim.dt, kappa, kappa if total is None else total,
+    _kernel_pressure_velocity(f.n, f["v"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.grad, b["volume"], nb.fb.nbr,
+                              nb.fb.span, nb.fb.grad, sim.rho0, sim.dt, kappa, kappa if total is None else total,
                               int(total is not None))

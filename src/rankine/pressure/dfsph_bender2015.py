@@ -40,11 +40,11 @@ def _kernel_factor(n: qd.i32, m: qd.template(), nbr: qd.template(), off: qd.temp
     for i in range(n):
         g = qd.Vector([0.0, 0.0, 0.0])
         s2 = 0.0
-        for k in range(off[i], off[i + 1]):
+        for k in range(off[i][0], off[i][1]):
             gj = m[nbr[k]] * gw[k]
             g += gj
             s2 += gj.dot(gj)
-        for k in range(offb[i], offb[i + 1]):
+        for k in range(offb[i][0], offb[i][1]):
             g += rho0 * vol[nbrb[k]] * gwb[k]
         den = g.dot(g) + s2
         a = 0.0
@@ -69,7 +69,7 @@ def _kernel_kappa(n: qd.i32, v: qd.template(), m: qd.template(), nbr: qd.templat
         d = velocity_divergence(i, v, m, nbr, off, gw, vb, vol, nbrb, offb, gwb, rho0)
         e = 0.0
         if divergence:
-            if off[i + 1] - off[i] + offb[i + 1] - offb[i] >= min_nbrs:
+            if off[i][1] - off[i][0] + offb[i][1] - offb[i][0] >= min_nbrs:
                 e = dt * qd.max(d, 0.0)
         else:
             e = qd.max(rho[i] + dt * d - rho0, 0.0)
@@ -118,8 +118,8 @@ class DFSPH(PressureSolver):
         self._apply(sim, total)
         it = 0
         while True:
-            s = _kernel_kappa(n, f["v"], f["m"], nb.ff.nbr, nb.ff.start, nb.ff.grad, b["v"], b["volume"], nb.fb.nbr,
-                              nb.fb.start, nb.fb.grad, sim.rho0, dt, f["rho"], f["alpha"], f["kappa"], int(divergence),
+            s = _kernel_kappa(n, f["v"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.grad, b["v"], b["volume"], nb.fb.nbr,
+                              nb.fb.span, nb.fb.grad, sim.rho0, dt, f["rho"], f["alpha"], f["kappa"], int(divergence),
                               MIN_NEIGHBORS_DIVERGENCE)
             avg, worst = from_fixed(s[0]) / n, from_fixed(s[1])
             if (avg <= eta and it >= min_it) or it >= max_it:
@@ -132,7 +132,7 @@ class DFSPH(PressureSolver):
 
     def pre_forces(self, sim):
         f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
-        _kernel_factor(f.n, f["m"], nb.ff.nbr, nb.ff.start, nb.ff.grad, b["volume"], nb.fb.nbr, nb.fb.start,
+        _kernel_factor(f.n, f["m"], nb.ff.nbr, nb.ff.span, nb.ff.grad, b["volume"], nb.fb.nbr, nb.fb.span,
                        nb.fb.grad, sim.rho0, f["alpha"])
         self.stats["divergence_iterations"] = 0
         self.stats["divergence_error"] = 0.0

@@ -55,16 +55,16 @@ def _kernel_predict_advection(n: qd.i32, v: qd.template(), m: qd.template(), nbr
     for i in range(n):
         inv2 = 1.0 / (rho[i] * rho[i])
         d = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(off[i], off[i + 1]):
+        for k in range(off[i][0], off[i][1]):
             d -= dt2 * m[nbr[k]] * inv2 * gw[k]
-        for k in range(offb[i], offb[i + 1]):
+        for k in range(offb[i][0], offb[i][1]):
             d -= dt2 * rho0 * vol[nbrb[k]] * inv2 * gwb[k]
         a = 0.0
-        for k in range(off[i], off[i + 1]):
+        for k in range(off[i][0], off[i][1]):
             g = gw[k]
             dji = dt2 * m[i] * inv2 * g                     # -dt^2 m_i/rho_i^2 gradW_ji
             a += m[nbr[k]] * (d - dji).dot(g)
-        for k in range(offb[i], offb[i + 1]):
+        for k in range(offb[i][0], offb[i][1]):
             a += rho0 * vol[nbrb[k]] * d.dot(gwb[k])
         dii[i] = d
         aii[i] = a
@@ -78,7 +78,7 @@ def _kernel_dij_p(n: qd.i32, m: qd.template(), nbr: qd.template(), off: qd.templ
     dt2 = dt * dt
     for i in range(n):
         s = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(off[i], off[i + 1]):
+        for k in range(off[i][0], off[i][1]):
             j = nbr[k]
             s -= dt2 * m[j] * p[j] / (rho[j] * rho[j]) * gw[k]
         dij_p[i] = s
@@ -99,12 +99,12 @@ def _kernel_jacobi(n: qd.i32, m: qd.template(), nbr: qd.template(), off: qd.temp
         ci = dij_p[i]
         inv2 = 1.0 / (rho[i] * rho[i])
         s = 0.0
-        for k in range(off[i], off[i + 1]):
+        for k in range(off[i][0], off[i][1]):
             j = nbr[k]
             g = gw[k]
             dji = dt2 * m[i] * inv2 * g
             s += m[j] * (ci - dii[j] * p[j] - (dij_p[j] - dji * pi)).dot(g)
-        for k in range(offb[i], offb[i + 1]):
+        for k in range(offb[i][0], offb[i][1]):
             s += rho0 * vol[nbrb[k]] * ci.dot(gwb[k])
         a = aii[i]
         e = qd.max(rho_adv[i] + a * pi + s - rho0, 0.0)      # residual of the current iterate
@@ -152,15 +152,15 @@ class IISPH(PressureSolver):
             return
         p, p_next = f["iisph_p"], f["iisph_p_next"]     # swapped after every iteration
         ff, fb = nb.ff, nb.fb
-        _kernel_predict_advection(n, f["v"], f["m"], ff.nbr, ff.start, ff.grad, b["v"], b["volume"], fb.nbr, fb.start,
+        _kernel_predict_advection(n, f["v"], f["m"], ff.nbr, ff.span, ff.grad, b["v"], b["volume"], fb.nbr, fb.span,
                                   fb.grad, sim.rho0, dt, f["rho"], f["iisph_dii"], f["iisph_aii"], f["iisph_rho_adv"],
                                   p, WARM_START)
         eta = self.p.maxError / 100.0 * sim.rho0
         it = 0
         avg = worst = 0.0
         while True:
-            _kernel_dij_p(n, f["m"], ff.nbr, ff.start, ff.grad, dt, f["rho"], p, f["iisph_dij_p"])
-            s = _kernel_jacobi(n, f["m"], ff.nbr, ff.start, ff.grad, b["volume"], fb.nbr, fb.start, fb.grad,
+            _kernel_dij_p(n, f["m"], ff.nbr, ff.span, ff.grad, dt, f["rho"], p, f["iisph_dij_p"])
+            s = _kernel_jacobi(n, f["m"], ff.nbr, ff.span, ff.grad, b["volume"], fb.nbr, fb.span, fb.grad,
                                sim.rho0, dt, f["rho"], f["iisph_dii"], f["iisph_aii"], f["iisph_rho_adv"],
                                f["iisph_dij_p"], p, p_next, OMEGA)
             avg, worst = from_fixed(s[0]) / n, from_fixed(s[1])      # of p, the iterate before this update

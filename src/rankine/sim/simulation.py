@@ -202,8 +202,8 @@ class Simulation:
         """The leading arguments of a non-pressure pair kernel: n, fluid x v m rho, the fluid-fluid
         list, boundary x v volume, the fluid-boundary list, h, rho0."""
         f, b, nb = self.fluid, self.boundary.set, self.neighbors
-        return (f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.start, b["x"], b["v"], b["volume"],
-                nb.fb.nbr, nb.fb.start, self.h, self.rho0)
+        return (f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.span, b["x"], b["v"], b["volume"],
+                nb.fb.nbr, nb.fb.span, self.h, self.rho0)
 
     # -- reading state -------------------------------------------------------------------------
     def positions(self) -> np.ndarray:

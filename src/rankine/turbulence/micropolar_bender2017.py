@@ -40,7 +40,7 @@ def _kernel_micropolar(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.temp
         curl_vi = qd.Vector([0.0, 0.0, 0.0])     # m_j / rho_i form, as [BKKW17]
         curl_out = qd.Vector([0.0, 0.0, 0.0])    # m_j / rho_j form, for output
         smooth = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(off[i], off[i + 1]):
+        for k in range(off[i][0], off[i][1]):
             j = nbr[k]
             d = xi - x[j]
             r = d.norm()
@@ -88,7 +88,7 @@ class Micropolar:
     def apply(self, sim):
         f, nb = sim.fluid, sim.neighbors
         dt = sim.dt
-        work = _kernel_micropolar(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.start, sim.h, dt, self.nu_t,
+        work = _kernel_micropolar(f.n, f["x"], f["v"], f["m"], f["rho"], nb.ff.nbr, nb.ff.span, sim.h, dt, self.nu_t,
                                   self.zeta, self.inv_theta, f["omega"], f["a"], f["omega_alpha"], f["vorticity"])
         _kernel_integrate(f.n, dt, f["omega_alpha"], f["omega"])
         self.work.record(work)

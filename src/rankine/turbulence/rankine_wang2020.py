@@ -84,7 +84,7 @@ def _kernel_induced_velocity(n: qd.i32, x: qd.template(), nbr: qd.template(), of
     for i in range(n):
         xi = x[i]
         u = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(off[i], off[i + 1]):
+        for k in range(off[i][0], off[i][1]):
             j = nbr[k]
             d = xi - x[j]
             r2 = qd.max(d.dot(d), 1.0e-30)
@@ -127,7 +127,7 @@ class RankineRefinement(VorticityRestoring):
         """R3 + R4: delta_u from the field delta_omega with core radius rc, added to v; returns the kinetic
         energy added [J]."""
         f, nb = sim.fluid, sim.neighbors
-        return float(_kernel_induced_velocity(f.n, f["x"], nb.ff.nbr, nb.ff.start, sim.h, rc, int(self.core),
+        return float(_kernel_induced_velocity(f.n, f["x"], nb.ff.nbr, nb.ff.span, sim.h, rc, int(self.core),
                                               f["delta_omega"], f["delta_u"], f["v"], f["m"]))
 
     def refine(self, sim, dt: float) -> float:

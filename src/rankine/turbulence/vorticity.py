@@ -33,7 +33,7 @@ def curl(i, v, vol, nbr, off, gw):
     # vol: the particle volumes m / rho; gw: the list's stored gradients gradW_ij
     vi = v[i]
     w = qd.Vector([0.0, 0.0, 0.0])
-    for k in range(off[i], off[i + 1]):
+    for k in range(off[i][0], off[i][1]):
         j = nbr[k]
         w += vol[j] * (vi - v[j]).cross(gw[k])
     return w
@@ -59,7 +59,7 @@ def _kernel_curl_fresh(n: qd.i32, v: qd.template(), vol: qd.template(), nbr: qd.
 def compute_curl(sim, velocity: str, out: str):
     """out = SPH curl of the fluid field ``velocity`` (eq. 1)."""
     f, nb = sim.fluid, sim.neighbors
-    _kernel_curl(f.n, f[velocity], f["V"], nb.ff.nbr, nb.ff.start, nb.ff.grad, f[out])
+    _kernel_curl(f.n, f[velocity], f["V"], nb.ff.nbr, nb.ff.span, nb.ff.grad, f[out])
 
 
 @qd.kernel
@@ -74,7 +74,7 @@ def _kernel_dissipated(n: qd.i32, v: qd.template(), vol: qd.template(), nbr: qd.
         act = qd.Vector([0.0, 0.0, 0.0])
         stretch = qd.Vector([0.0, 0.0, 0.0])    # (grad v) w_i, accumulated pair by pair
         lap = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(off[i], off[i + 1]):
+        for k in range(off[i][0], off[i][1]):
             j = nbr[k]
             g = gw[k]
             vj = vol[j]
@@ -91,7 +91,7 @@ def _kernel_dissipated(n: qd.i32, v: qd.template(), vol: qd.template(), nbr: qd.
 def dissipated_vorticity(sim, dt: float, nu: float, eq2: bool, w_prev: str = "omega_prev", out: str = "delta_omega"):
     """R1: out = omega_ideal - curl(v) from the stored vorticity ``w_prev``."""
     f, nb = sim.fluid, sim.neighbors
-    _kernel_dissipated(f.n, f["v"], f["V"], nb.ff.nbr, nb.ff.start, nb.ff.grad, nb.ff.lap, dt, nu, int(eq2),
+    _kernel_dissipated(f.n, f["v"], f["V"], nb.ff.nbr, nb.ff.span, nb.ff.grad, nb.ff.lap, dt, nu, int(eq2),
                        f[w_prev], f[out])
 
 
@@ -183,7 +183,7 @@ class VorticityRestoring:
     def start_fresh(self, sim):
         """omega_prev = curl of the current velocity for the particles flagged fresh."""
         f, nb = sim.fluid, sim.neighbors
-        _kernel_curl_fresh(f.n, f["v"], f["V"], nb.ff.nbr, nb.ff.start, nb.ff.grad, f["omega_prev"],
+        _kernel_curl_fresh(f.n, f["v"], f["V"], nb.ff.nbr, nb.ff.span, nb.ff.grad, f["omega_prev"],
                            f["vorticity_fresh"])
 
     def initialise(self, sim):

@@ -33,7 +33,7 @@ def _kernel_confinement(n: qd.i32, x: qd.template(), m: qd.template(), rho: qd.t
     for i in range(n):
         xi = x[i]
         eta = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(off[i], off[i + 1]):
+        for k in range(off[i][0], off[i][1]):
             j = nbr[k]
             d = xi - x[j]
             eta += m[j] * omega[j].norm() * grad_w(d, d.norm(), h)
@@ -67,7 +67,7 @@ class VorticityConfinement:
     def apply(self, sim):
         f, nb = sim.fluid, sim.neighbors
         compute_curl(sim, "v", "vorticity")
-        work = _kernel_confinement(f.n, f["x"], f["m"], f["rho"], nb.ff.nbr, nb.ff.start, sim.h, self.eps, self.sign,
+        work = _kernel_confinement(f.n, f["x"], f["m"], f["rho"], nb.ff.nbr, nb.ff.span, sim.h, self.eps, self.sign,
                             f["vorticity"], f["v"], f["a"])
         self.work.record(work)
 

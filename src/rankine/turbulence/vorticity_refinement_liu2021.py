@@ -36,7 +36,7 @@ def _kernel_stream(n: qd.i32, x: qd.template(), m: qd.template(), rho: qd.templa
     for i in range(n):
         xi = x[i]
         s = qd.Vector([0.0, 0.0, 0.0])
-        for k in range(off[i], off[i + 1]):
+        for k in range(off[i][0], off[i][1]):
             j = nbr[k]
             r = (xi - x[j]).norm()
             if r < cut:
@@ -60,6 +60,6 @@ class VorticityRefinement(VorticityRestoring):
 
     def refine(self, sim, dt: float) -> float:
         f, nb = sim.fluid, sim.neighbors
-        _kernel_stream(f.n, f["x"], f["m"], f["rho"], nb.ff.nbr, nb.ff.start, sim.h, f["delta_omega"], f["psi"])
+        _kernel_stream(f.n, f["x"], f["m"], f["rho"], nb.ff.nbr, nb.ff.span, sim.h, f["delta_omega"], f["psi"])
         compute_curl(sim, "psi", "delta_u")                   # dv = curl psi, the same SPH curl as eq. 1
         return add_velocity(sim, "delta_u", self.coefficient)
