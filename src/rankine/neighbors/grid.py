@@ -3,12 +3,14 @@
 The grid has cell size h (the kernel support) over a fixed domain box; particles outside the box
 are clamped into the border cells, which keeps the search exact (clamping is monotone, so two
 particles closer than h still land in adjacent cells) and only costs speed. Each step the fluid is
-counted into cells, a prefix sum gives cell ranges, and two walks over the 27 surrounding cells
-build compressed (CSR) neighbour lists (fluid-fluid and fluid-boundary, strict r < h, no self pair):
-the first counts, a prefix sum places each particle's run, the second fills it, with the kernel
-gradient of every pair. Every solver pass then walks the lists instead of the ~200 candidates of
-the 27 cells, and the pressure solves read the stored gradients instead of recomputing them.
-Within a cell the particles are in index order (not the threads' order), so runs repeat bit for bit.
+counted into cells, a prefix sum gives cell ranges, and walks over the 27 surrounding cells build
+compressed neighbour lists (fluid-fluid and fluid-boundary, strict r < h, no self pair) with the
+kernel gradient of every pair: each particle's neighbours sit in one run of the list. The
+fluid-fluid list gives each run room for its count at the last build plus a little, so one walk
+counts and fills; the others count first, place the runs by a prefix sum and fill. Every solver
+pass then walks the lists instead of the ~200 candidates of the 27 cells, and the pressure solves
+read the stored gradients instead of recomputing them. Within a cell the particles are in index
+order (not the threads' order), so runs repeat bit for bit.
 """
 from __future__ import annotations
 
