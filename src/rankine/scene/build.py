@@ -15,7 +15,7 @@ from .load import LoadedScene, SceneError, load_scene
 
 # Peak resident memory per fluid particle, measured: the stirring scene (1.48M fluid particles,
 # 0.44M boundary samples) peaks at 1.97 GB RSS (benchmarks/results_2026-12-14_cpu2_scenes.txt).
-BYTES_PER_PARTICLE = 1300
+BYTES_PER_PARTICLE = 1400        # 1.3 kB measured on the 1.48M stirring scene, plus the fluid-fluid list's room (4 entries, 92 B)
 BYTES_PER_SAMPLE = 200           # a boundary sample: 6 fields, its grid entry, mesh sampling
 # Akinci samples are placed this many particle radii behind a wall's surface (into the solid).
 # A lattice of spacing 2r whose first layer is r from a flat single-layer Akinci wall reaches rest
