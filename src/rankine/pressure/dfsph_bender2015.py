@@ -122,10 +122,10 @@ class DFSPH(PressureSolver):
                               nb.fb.span, nb.fb.grad, sim.rho0, dt, f["rho"], f["alpha"], f["kappa"], int(divergence),
                               MIN_NEIGHBORS_DIVERGENCE)
             avg, worst = from_fixed(s[0]) / n, from_fixed(s[1])
-            if (avg <= eta and it >= min_it) or it >= max_it:
-                return it, avg, worst
             self._apply(sim, total)
             it += 1
+            if (avg <= eta and it >= min_it) or it >= max_it:
+                return it, avg, worst
 
     def _apply(self, sim, total):
         apply_pressure(sim, sim.fluid["kappa"], total)
