@@ -90,6 +90,23 @@ def test_wcsph_fixed_step_above_acoustic_limit_is_warned():
     assert not any("acoustic" in w for w in load_scene(dict(_with(), Configuration=cfg)).warnings)
 
 
+def test_particle_mass_factor_scales_the_mass_and_the_lattice_density():
+    """particleMassFactor 0.8 is SPlisHSPlasH's particle mass: the 2r lattice (whose cubic-spline sum is
+    1 / (2r)^3 in the bulk) then starts at 0.8 rho0 instead of rho0."""
+    r, rho0 = 0.05, 1000.0
+    scene = _with(FluidBlocks__0__end=[0.8, 0.8, 0.8], RigidBodies__0__scale=[1.6, 1.6, 1.6],
+                  RigidBodies__0__translation=[0.4, 0.4, 0.4])
+    for factor in (1.0, 0.8):
+        scene["Configuration"]["particleMassFactor"] = factor
+        sim = rankine.build(scene)
+        assert np.allclose(sim.fluid.numpy("m"), factor * rho0 * (2 * r) ** 3)
+        sim.step()
+        x, rho = sim.positions(), sim.densities()
+        bulk = np.all(np.abs(x - 0.4) < 0.4 - 2.1 * 2 * r, axis=1)       # full kernel support in fluid
+        assert bulk.sum() >= 8
+        assert np.allclose(rho[bulk], factor * rho0, rtol=2e-3), rho[bulk]
+
+
 def _write(tmp_path, scene, name="s.json"):
     p = tmp_path / name
     p.write_text(json.dumps(scene) if not isinstance(scene, str) else scene)
@@ -127,6 +144,7 @@ def _with(**changes):
     (_with(RigidBodies=[{"shape": "hemisphere", "animation": {"phases": [{"type": "circle"}]}}]), "circleCenter"),
     (_with(RigidBodies=[{"shape": "sphere", "animation": {"phases": [{"velocity": [1, 0, 0]}, {}]}}]),
      "only the last phase may leave out its duration"),
+    (_with(Configuration__particleMassFactor=0), "Configuration.particleMassFactor"),
     (_with(FluidBlocks=[]), "the scene has no fluid"),
     (_with(FluidBlocks__0__end=[-1, 0.4, 0.4]), "FluidBlocks.0"),
 ])

@@ -305,6 +305,7 @@ def build(loaded: LoadedScene | dict | str, overrides=None):
     sim = Simulation(x=x, v=v, particle_radius=r, rho0=material.density0, gravity=cfg.gravitation,
                      boundary_points=bx, boundary_body=bbody, boundary_group=bgroup, solver=solver,
                      stages=stages_for(scene, material), config=cfg, domain=(lo, hi), meshes=meshes,
-                     sort_interval=cfg.sortInterval, scene=loaded, capacity=capacity)
+                     sort_interval=cfg.sortInterval, scene=loaded, capacity=capacity,
+                     mass_factor=cfg.particleMassFactor)
     sim.bodies, sim.sources = bodies_and_sources(loaded, sim.boundary, bbody, meshes, (lo, hi), capacity, material)
     return sim

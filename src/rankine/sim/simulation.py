@@ -45,14 +45,14 @@ class Simulation:
     def __init__(self, *, x: np.ndarray, v: np.ndarray, particle_radius: float, rho0: float, gravity,
                  boundary_points: np.ndarray, boundary_body: np.ndarray, solver, stages: list, config,
                  domain, meshes=None, sort_interval: int = 25, scene=None, boundary_group=None,
-                 capacity: int | None = None):
+                 capacity: int | None = None, mass_factor: float = 1.0):
         from ..boundary.rigid import KinematicBodies
         if backend.arch() is None:
             backend.init("cpu")
         self.r = float(particle_radius)
         self.h = 4.0 * self.r                      # support radius [DF]: 4 r
         self.rho0 = float(rho0)
-        self.mass = self.rho0 * (2.0 * self.r) ** 3
+        self.mass = mass_factor * self.rho0 * (2.0 * self.r) ** 3     # 1: the 2r lattice is at rest density
         self.gravity = [float(c) for c in gravity]
         self.scene = scene
         self.meshes = meshes or []
