@@ -1,19 +1,24 @@
 """Side-by-side: the same SPlisHSPlasH-format dam break in rankine and in SPlisHSPlasH.
 
-Usage: python benchmarks/bench_vs_splishsplash.py [--radii 0.01,0.0063] [--steps 100]
-                                                  [--solvers dfsph,iisph] [--repeat 1]
+Usage: python benchmarks/bench_vs_splishsplash.py [--radii 0.01,0.0063] [--solvers dfsph,iisph]
+           [--warmup 100] [--steps 100] [--repeat 1] [--rankine-mass-factor F] [--rankine-max-error E]
 
 Both run the same scene file (Akinci boundary particles, boundaryHandlingMethod 0; DFSPH
 (simulationMethod 4) or IISPH (3); fixed dt 2 ms; maxError 0.05 %, maxErrorV 0.1 %; standard
-viscosity 0.01) in their own subprocess with 2 threads. Prints one table: particles, ms per step
-(median over the steps after the first 5; rankine's is the wall time of the whole Simulation.step
-call, stats included; with --repeat, the median over alternating runs), ratio, the ratio per
-particle (SPlisHSPlasH fills the same block with one particle fewer per axis), pressure iterations per step (density +
-divergence solve), the density error, and rankine's stage breakdown. The density error is measured
-the same way in both, from the particles' SPH densities after the last step: the mean of
-max(rho - rho0, 0) in % of rho0 ("measured"); rankine's solver-reported average of its last step
-is shown beside it. Start-up is rankine's import, scene build and first step (kernels from the
-on-disk cache of an earlier run). SPlisHSPlasH is pysplishsplash 2.19 from PyPI; its import needs
+viscosity 0.01) in their own subprocess with 2 threads. Both first run --warmup steps untimed:
+SPlisHSPlasH gives every particle 0.8 rho0 (2r)^3 of mass, so its fluid starts 20 % under-dense and
+contracts for about 0.1 s, during which its solver has nearly nothing to do (4.3 iterations a step
+at 30K in steps 5-60 against 59 in steps 100-200). Then over the --steps timed steps: ms per step
+(median; rankine's is the wall time of the whole Simulation.step call, stats included; with
+--repeat, the median over alternating runs), ratio, the ratio per particle (SPlisHSPlasH fills the
+same block with one particle fewer per axis), iterations per step of the density and of the
+divergence solve (each code's own count of error evaluations), the density error and rankine's
+stage breakdown. The density error is measured the same way in both, from the particles' SPH
+densities: the mean of max(rho - rho0, 0) in % of rho0 ("measured"), averaged over every 10th
+timed step; rankine's solver-reported average of its last step is shown beside it. Start-up is
+rankine's import, scene build and first step (kernels from the on-disk cache of an earlier run).
+--rankine-mass-factor 0.8 gives rankine SPlisHSPlasH's particle mass (the like-for-like
+discretisation). SPlisHSPlasH is pysplishsplash 2.19 from PyPI; its import needs
 LD_PRELOAD=/lib/x86_64-linux-gnu/libGLdispatch.so.0.
 """
 from __future__ import annotations
@@ -61,60 +66,66 @@ backend.init("cpu", threads=2)
 t0 = time.perf_counter()
 sim = rankine.build(sys.argv[1])
 build_s = time.perf_counter() - t0
-ms, its, stages = [], [], {}
-for k in range(int(sys.argv[2])):
+warmup, steps = int(sys.argv[3]), int(sys.argv[2])
+ms, its_d, its_v, errs, stages = [], [], [], [], {}
+for k in range(warmup + steps):
     t0 = time.perf_counter()
     st = sim.step()
     wall = (time.perf_counter() - t0) * 1e3
     if k == 0:
         startup_s = time.perf_counter() - t_start     # import + build + first step (kernels from the cache)
-    if k >= 5:
-        ms.append(wall); its.append(st["pressure_iterations"] + st["divergence_iterations"])
+    if k >= warmup:
+        ms.append(wall); its_d.append(st["pressure_iterations"]); its_v.append(st["divergence_iterations"])
         for key, v in st.items():
             if key.startswith("ms_"):
                 stages.setdefault(key[3:], []).append(v)
-rho = sim.densities()
+        if (k - warmup) % 10 == 9:
+            rho = sim.densities()
+            errs.append(float(100 * np.maximum(rho - sim.rho0, 0).mean() / sim.rho0))
 print("RESULT", json.dumps({"n": sim.fluid.n, "nb": sim.boundary.n, "ms": statistics.median(ms),
-      "its": statistics.mean(its), "err": st["density_error_avg"], "build_s": build_s, "startup_s": startup_s,
-      "err_measured": float(100 * np.maximum(rho - sim.rho0, 0).mean() / sim.rho0),
+      "its": statistics.mean(its_d), "its_v": statistics.mean(its_v), "err": st["density_error_avg"],
+      "build_s": build_s, "startup_s": startup_s, "err_measured": statistics.mean(errs),
       "stages": {k: statistics.median(v) for k, v in stages.items()},
       "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
 '''
 
 SPLISH = r'''
 import json, os, sys, time, statistics, resource
+import numpy as np
 import pysplishsplash as sph
 from pysplishsplash import Exec
-steps = int(sys.argv[2]); times = []; its = []
+steps, warmup = int(sys.argv[2]), int(sys.argv[4])
+times, its_d, its_v, errs = [], [], [], []
 state = {"t": None, "k": 0}
 def cb():
     now = time.perf_counter()
-    if state["t"] is not None:
-        times.append((now - state["t"]) * 1e3)
-    state["t"] = now
     state["k"] += 1
-    ts = sph.Simulation.getCurrent().getTimeStep()
-    k = 0
-    for name in ("SOLVER_ITERATIONS", "SOLVER_ITERATIONS_V"):     # IISPH has no divergence solve
+    if state["k"] > warmup:                       # the step that just ended is in the timed window
+        times.append((now - state["t"]) * 1e3)
+        ts = sph.Simulation.getCurrent().getTimeStep()
+        its_d.append(ts.getValueInt(ts.SOLVER_ITERATIONS))
         try:
-            k += ts.getValueInt(getattr(ts, name))
-        except Exception:
-            pass
-    its.append(k)
-    if state["k"] >= steps:
+            its_v.append(ts.getValueInt(ts.SOLVER_ITERATIONS_V))
+        except AttributeError:                    # IISPH has no divergence solve
+            its_v.append(0)
+        if (state["k"] - warmup) % 10 == 0:
+            fm = sph.Simulation.getCurrent().getFluidModel(0)
+            rho0, n = fm.getDensity0(), fm.numActiveParticles()
+            rho = np.fromiter((fm.getDensity(i) for i in range(n)), float, n)
+            errs.append(float(100 * np.maximum(rho - rho0, 0).mean() / rho0))
+    if state["k"] >= warmup + steps:
         sim = sph.Simulation.getCurrent()
         fm = sim.getFluidModel(0)
-        rho0 = fm.getDensity0()
-        n = fm.numActiveParticles()
-        err = 100 * sum(max(fm.getDensity(i) - rho0, 0.0) for i in range(n)) / n / rho0
         nb = sum(sim.getBoundaryModel(k).numberOfParticles() for k in range(sim.numberOfBoundaryModels()))
-        print("RESULT", json.dumps({"n": n, "nb": nb, "ms": statistics.median(times[5:]), "err_measured": err,
-              "its": statistics.mean(its[5:]) if its else None,
+        print("RESULT", json.dumps({"n": fm.numActiveParticles(), "nb": nb, "ms": statistics.median(times),
+              "err_measured": statistics.mean(errs), "its": statistics.mean(its_d), "its_v": statistics.mean(its_v),
               "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}), flush=True)
         os._exit(0)          # pysplishsplash 2.19 segfaults in its teardown here
+    state["t"] = time.perf_counter()              # the error sampling above is not part of the next step
 base = Exec.SimulatorBase()
 base.init(sceneFile=sys.argv[1], useGui=False, outputDir=sys.argv[3], stopAt=10.0)
 base.setTimeStepCB(cb)
+state["t"] = time.perf_counter()
 base.run()
 '''
 
@@ -145,11 +156,17 @@ def _combine(runs):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--radii", default="0.01,0.0063")
-    ap.add_argument("--steps", type=int, default=100)
+    ap.add_argument("--steps", type=int, default=100, help="timed steps, after the warm-up")
+    ap.add_argument("--warmup", type=int, default=100,
+                    help="steps run before the timed window (default 100 = 0.2 s: SPlisHSPlasH's 0.8 rho0 (2r)^3 "
+                         "particles start 20 %% under-dense and need no pressure while they contract)")
     ap.add_argument("--solvers", default="dfsph,iisph")
     ap.add_argument("--rankine-max-error", type=float, default=None,
                     help="run rankine with this maxError [%%] instead of the scene's 0.05 (to compare at the same "
                          "measured density error; the table says so)")
+    ap.add_argument("--rankine-mass-factor", type=float, default=None,
+                    help="run rankine with this Configuration.particleMassFactor (0.8 is SPlisHSPlasH's particle "
+                         "mass; rankine's default 1 puts the lattice at rest density)")
     ap.add_argument("--repeat", type=int, default=1,
                     help="run each pair this many times, alternating rankine and SPlisHSPlasH, and report the median "
                          "of the runs' medians (this machine is shared: single runs vary by 20-30 %%)")
@@ -164,22 +181,25 @@ def main():
             f = tmp / f"dambreak_{solver}_{r}.json"
             f.write_text(json.dumps(scene(r, str(tmp / "UnitBox.obj"), solver), indent=1))
             frk = f
-            if a.rankine_max_error is not None:
+            if a.rankine_max_error is not None or a.rankine_mass_factor is not None:
                 s = scene(r, str(tmp / "UnitBox.obj"), solver)
-                s["Configuration"]["maxError"] = a.rankine_max_error
+                if a.rankine_max_error is not None:
+                    s["Configuration"]["maxError"] = a.rankine_max_error
+                if a.rankine_mass_factor is not None:
+                    s["Configuration"]["particleMassFactor"] = a.rankine_mass_factor
                 frk = tmp / f"dambreak_{solver}_{r}_rk.json"
                 frk.write_text(json.dumps(s, indent=1))
             rks, sps = [], []
             for _ in range(a.repeat):
-                rks.append(_run(RANKINE, [str(frk), str(a.steps)], env))
-                sps.append(_run(SPLISH, [str(f), str(a.steps), str(tmp / "out")],
+                rks.append(_run(RANKINE, [str(frk), str(a.steps), str(a.warmup)], env))
+                sps.append(_run(SPLISH, [str(f), str(a.steps), str(tmp / "out"), str(a.warmup)],
                                 dict(env, LD_PRELOAD="/lib/x86_64-linux-gnu/libGLdispatch.so.0")))
                 print(f"# {solver} r={r}: rankine {rks[-1]}\n# {solver} r={r}: splishsplash {sps[-1]}", flush=True)
             rk, sp = _combine(rks), _combine(sps)
             rows.append((solver, r, rk, sp))
     print("\n| scene | fluid particles (rk / sph) | boundary samples (rk / sph) | solver | rankine ms/step | "
           "SPlisHSPlasH ms/step | ratio | ratio per particle | "
-          "iterations/step (rk / sph) | density err % measured (rk / sph) | rankine solver err % | RSS MB (rk / sph) | "
+          "iterations/step density + divergence (rk / sph) | density err % measured (rk / sph) | rankine solver err % | RSS MB (rk / sph) | "
           "rankine start-up s |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for solver, r, rk, sp in rows:
@@ -187,7 +207,8 @@ def main():
         per = ratio * sp.get("n", nan) / rk.get("n", nan) if rk.get("n") else nan
         print(f"| dam break r={r} | {rk.get('n')} / {sp.get('n')} | {rk.get('nb')} / {sp.get('nb')} | {solver.upper()} | "
               f"{rk.get('ms', nan):.1f} | {sp.get('ms', nan):.1f} | {ratio:.2f} | {per:.2f} | "
-              f"{rk.get('its', 0):.1f} / {sp.get('its') or nan:.1f} | "
+              f"{rk.get('its', nan):.1f} + {rk.get('its_v', nan):.1f} / {sp.get('its', nan):.1f} + "
+              f"{sp.get('its_v', nan):.1f} | "
               f"{rk.get('err_measured', nan):.3f} / {sp.get('err_measured', nan):.3f} | {rk.get('err', nan):.4f} | "
               f"{rk.get('rss_mb', 0):.0f} / {sp.get('rss_mb', 0):.0f} | {rk.get('startup_s', nan):.1f} |")
     for solver, r, rk, sp in rows:
@@ -200,6 +221,10 @@ def main():
                   f"SPlisHSPlasH {[round(v, 1) for v in sp.get('ms_runs', [])]}")
     if a.rankine_max_error is not None:
         print(f"\nrankine ran with maxError {a.rankine_max_error} % (SPlisHSPlasH with the scene's 0.05 %)")
+    if a.rankine_mass_factor is not None:
+        print(f"\nrankine ran with particleMassFactor {a.rankine_mass_factor} (SPlisHSPlasH's mass is 0.8 rho0 (2r)^3)")
+    print(f"\n{a.warmup} warm-up steps, then {a.steps} timed steps; the measured density error is the mean over "
+          "every 10th timed step")
     print(f"\nmachine: {os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}, OMP_NUM_THREADS=2 / quadrants 2 threads")
 
 
