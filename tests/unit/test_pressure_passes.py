@@ -99,23 +99,12 @@ def test_dfsph_passes_match_numpy_sums(sim):
 
     # the divergence mode's kappa is dt max(D rho/Dt, 0) alpha / dt^2: D rho/Dt read back from it
     _kernel_kappa(n, f["v"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.grad, b["v"], b["volume"], nb.fb.nbr, nb.fb.span,
-                  nb.fb.grad, sim.rho0, dt, f["rho"], f["alpha"], f["kappa"], 1, 0, f["kappa_density"], 0.0)
+                  nb.fb.grad, sim.rho0, dt, f["rho"], f["alpha"], f["kappa"], 1, 0)
     got = f.numpy("kappa") * dt / np.maximum(alpha, 1e-30)
     ref = np.maximum(div_ref, 0.0)
     scale = np.abs(div_ref).max()
     assert scale > 0
     np.testing.assert_allclose(got, ref, atol=2e-3 * scale)
-
-    # the warm start: half the last total where the density mode's error e = rho + dt D rho/Dt - rho0 > 0
-    total = rng.uniform(0, 1e-3, n)
-    f.set_numpy("kappa_density", total.astype(np.float32))
-    _kernel_kappa(n, f["v"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.grad, b["v"], b["volume"], nb.fb.nbr, nb.fb.span,
-                  nb.fb.grad, sim.rho0, dt, f["rho"], f["alpha"], f["kappa"], 0, 0, f["kappa_density"], 0.5)
-    e = f.numpy("rho").astype(np.float64) + dt * div_ref - sim.rho0
-    clear = np.abs(e) > 1e-3 * dt * scale                  # the sign is not decided by rounding
-    assert clear.sum() > 0.9 * n and (e[clear] > 0).any() and (e[clear] <= 0).any()
-    np.testing.assert_allclose(f.numpy("kappa")[clear], np.where(e > 0, 0.5 * total, 0.0)[clear], rtol=1e-6)
-    assert not f.numpy("kappa_density").any()
 
     v0 = f.numpy("v").copy()
     f.set_numpy("kappa", kappa.astype(np.float32))

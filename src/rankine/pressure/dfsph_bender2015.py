@@ -14,12 +14,13 @@ mirror kappa_i, counted once [AIA+12]):
   rho*_i = rho_i + dt D rho_i/Dt;
 with the DFSPH factor alpha_i = 1 / (|sum_j m_j gradW_ij + sum_b rho0 V_b gradW_ib|^2 +
 sum_j |m_j gradW_ij|^2) [BK17 eq. 9, mass form]. Each iteration adds kappa to the step's total,
-which warm-starts the next step at half its value, only for particles that the solve's starting
-velocities compress (e_i > 0 below; [DF] TimeStepDFSPH, which also caps it far above anything these
-scenes reach: not done). Each iteration measures e from the current velocities, then applies the
-kappa made from it ([BK15] Algorithms 2 and 3: the loop test follows the update); it stops when
-the average e <= maxError % of rho0 (density solve, at least minIterations) or <= maxErrorV % of
-rho0 (divergence solve, e = dt D rho/Dt, at least one iteration), averaged over all fluid particles.
+which warm-starts the next step at half its value ([DF]; its newer code warm-starts only the
+particles that the solve's starting velocities compress: measured here, that cut the dam break's
+iterations by 10 % but left settled tanks jittering, tests/physics/test_hydrostatic.py, so not
+done). Each iteration measures e from the current velocities, then applies the kappa made from
+it ([BK15] Algorithms 2 and 3: the loop test follows the update); it stops when the average
+e <= maxError % of rho0 (density solve, at least minIterations) or <= maxErrorV % of rho0
+(divergence solve, e = dt D rho/Dt, at least one iteration), averaged over all fluid particles.
 The reported error is that of the last measurement, before its update; iterations count
 measurements (as [DF] counts them), not the warm start.
 """
@@ -62,13 +63,11 @@ def _kernel_factor(n: qd.i32, m: qd.template(), nbr: qd.template(), off: qd.temp
 def _kernel_kappa(n: qd.i32, v: qd.template(), m: qd.template(), nbr: qd.template(), off: qd.template(),
                   gw: qd.template(), vb: qd.template(), vol: qd.template(), nbrb: qd.template(), offb: qd.template(),
                   gwb: qd.template(), rho0: qd.f32, dt: qd.f32, rho: qd.template(), alpha: qd.template(),
-                  kappa: qd.template(), divergence: qd.i32, min_nbrs: qd.i32, total: qd.template(),
-                  warm: qd.f32) -> qd.types.vector(2, qd.i64):
+                  kappa: qd.template(), divergence: qd.i32, min_nbrs: qd.i32) -> qd.types.vector(2, qd.i64):
     # e_i: the density error the current velocities make in one step, in kg/m^3
     #   density solve    [BK15] Alg. 3: e_i = max(rho_i + dt D rho_i/Dt - rho0, 0)
     #   divergence solve [BK15] Alg. 2: e_i = dt max(D rho_i/Dt, 0), 0 below min_nbrs neighbours
-    # kappa_i = e_i alpha_i / dt^2 (for the divergence solve this is (1/dt) D rho_i/Dt alpha_i);
-    # with warm > 0 the warm start instead: kappa_i = warm total_i where e_i > 0, else 0; total_i = 0
+    # kappa_i = e_i alpha_i / dt^2 (for the divergence solve this is (1/dt) D rho_i/Dt alpha_i)
     # returns (sum e_i, max e_i) in fixed point (kernels/reduce.py: the same in every run)
     err = qd.i64(0)
     worst = qd.i64(0)
@@ -80,18 +79,18 @@ def _kernel_kappa(n: qd.i32, v: qd.template(), m: qd.template(), nbr: qd.templat
                 e = dt * qd.max(d, 0.0)
         else:
             e = qd.max(rho[i] + dt * d - rho0, 0.0)
-        if warm > 0.0:                   # warm start: a share of last step's total, where compressed ([DF])
-            k = 0.0
-            if e > 0.0:
-                k = warm * total[i]
-            kappa[i] = k
-            total[i] = 0.0
-        else:
-            kappa[i] = e * alpha[i] / (dt * dt)
+        kappa[i] = e * alpha[i] / (dt * dt)
         ef = fixed(e)
         err += ef
         qd.atomic_max(worst, ef)
     return qd.Vector([err, worst])
+
+
+@qd.kernel
+def _kernel_warm_start(n: qd.i32, total: qd.template(), kappa: qd.template(), factor: qd.f32):
+    for i in range(n):
+        kappa[i] = factor * total[i]
+        total[i] = 0.0
 
 
 @qd.kernel
@@ -116,24 +115,20 @@ class DFSPH(PressureSolver):
                                   doc="kappa^v of the divergence solve, summed over the step (warm start)"))
 
     def _iterate(self, sim, total_name: str, divergence: bool, eta: float, min_it: int, max_it: int):
-        """Warm start (where e > 0 at the start), then per iteration kappa from the error e the current
-        velocities make and v -= dt a_p(kappa), until the average e measured before the last update is
-        at most eta [kg/m^3]. Returns (iterations, average error, largest error)."""
+        """Warm start, then per iteration kappa from the error e the current velocities make and
+        v -= dt a_p(kappa), until the average e measured before the last update is at most eta [kg/m^3].
+        Returns (iterations, average error, largest error)."""
         f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
         n, dt = f.n, sim.dt
         total = f[total_name]
-
-        def measure(warm):            # e from the current v -> kappa (warm > 0: the warm start instead)
-            s = _kernel_kappa(n, f["v"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.grad, b["v"], b["volume"], nb.fb.nbr,
-                              nb.fb.span, nb.fb.grad, sim.rho0, dt, f["rho"], f["alpha"], f["kappa"], int(divergence),
-                              MIN_NEIGHBORS_DIVERGENCE, total, warm)
-            return from_fixed(s[0]) / n, from_fixed(s[1])
-
-        measure(WARM_START)
+        _kernel_warm_start(n, total, f["kappa"], WARM_START)
         self._apply(sim, total)
         it = 0
         while True:
-            avg, worst = measure(0.0)
+            s = _kernel_kappa(n, f["v"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.grad, b["v"], b["volume"], nb.fb.nbr,
+                              nb.fb.span, nb.fb.grad, sim.rho0, dt, f["rho"], f["alpha"], f["kappa"], int(divergence),
+                              MIN_NEIGHBORS_DIVERGENCE)
+            avg, worst = from_fixed(s[0]) / n, from_fixed(s[1])
             self._apply(sim, total)
             it += 1
             if (avg <= eta and it >= min_it) or it >= max_it:
