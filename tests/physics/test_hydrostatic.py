@@ -104,7 +104,7 @@ def test_settled_tank_matches_hydrostatic_pressure(solver):
 def test_iisph_converges_on_settled_tank_like_dfsph():
     """At maxError 0.05 % (the value SPlisHSPlasH's shipped scenes use) both solvers reach the
     tolerance in every step of the settled window, within maxIterations; IISPH's relaxed Jacobi
-    (omega 0.5) needs about twice DFSPH's density-solve iterations: measured 71.5 vs 34.7 mean.
+    (omega 0.5) needs about twice DFSPH's density-solve iterations: measured 71.9 vs 34.9 mean.
     (With SPlisHSPlasH's error measure, which counts only particles with p > 0 and mixes new and old
     pressures, it reported 39.5; rankine measures the true residual of the iterate, as DFSPH does.)"""
     its = {}

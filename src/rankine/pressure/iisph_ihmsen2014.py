@@ -22,7 +22,9 @@ non-pressure accelerations and v_adv = v + dt a (the fluid's ``v``). ``solve`` t
   The error is the true linear residual of the current iterate, measured in the same pass before the
   update: rho_i(p) = rho_adv_i + a_ii p_i + s_i is the density that pressure field p gives, and
   e_i = max(rho_i(p) - rho0, 0) over every particle (DFSPH's measure). SPlisHSPlasH instead counts
-  only particles with p_i > 0 and mixes the new p_i with the old p_j, which under-reports.
+  only particles with p_i > 0 and mixes the new p_i with the old p_j, which under-reports. The
+  pass's update is kept, also in the last pass ([II14] Algorithm 1 and [DF] stop after it), so the
+  final pressure is one update past the reported error; iterations count passes.
   integration: v = v_adv + dt a_p with a_p = -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) gradW_ij
   - sum_b psi_b p_i/rho_i^2 gradW_ib (the pressure force shared with DFSPH and WCSPH).
 
@@ -164,10 +166,10 @@ class IISPH(PressureSolver):
                                sim.rho0, dt, f["rho"], f["iisph_dii"], f["iisph_aii"], f["iisph_rho_adv"],
                                f["iisph_dij_p"], p, p_next, OMEGA)
             avg, worst = from_fixed(s[0]) / n, from_fixed(s[1])      # of p, the iterate before this update
-            if (avg <= eta and it >= self.p.minIterations) or it >= self.p.maxIterations:
-                break
             p, p_next = p_next, p
             it += 1
+            if (avg <= eta and it >= self.p.minIterations) or it >= self.p.maxIterations:
+                break
         _kernel_finish(n, p, f["rho"], f["iisph_p"], f["kappa"], f["p"])
         apply_pressure(sim, f["kappa"])
         self.stats.update(pressure_iterations=it, density_error_avg=100.0 * avg / sim.rho0,
