@@ -1,7 +1,7 @@
 """Turbulence models: cost per step, and energy/enstrophy over a dam break, rankine vs SPlisHSPlasH.
 
 Usage:
-  python benchmarks/bench_turbulence.py cost   [--radius 0.0063] [--steps 60] [--models none,rankine,...]
+  python benchmarks/bench_turbulence.py cost   [--radius 0.0063] [--warmup 100] [--steps 60] [--models none,rankine,...]
                                                [--no-splishsplash]
   python benchmarks/bench_turbulence.py curves [--radius 0.0063] [--until 1.0] [--out benchmarks/curves]
 
@@ -11,7 +11,7 @@ none, rankine (Wang et al. 2020, defaults: beta 0.6, nu 0.05), micropolar (Bende
 SPlisHSPlasH defaults), vorticity_confinement (epsilon 0.01), vorticity_refinement (Liu et al.
 2021, coefficient 1, nu 0.05). Each run is its own subprocess with 2 threads.
 
-cost: median ms per step (steps after the first 5) with each model; for rankine also the model's
+cost: median ms per step (the --steps after --warmup untimed steps) with each model; for rankine also the model's
 own stage time; for SPlisHSPlasH (pysplishsplash 2.19: vorticityMethod 1 micropolar, 2 vorticity
 confinement, 3 vorticity refinement) the step time with and without the model. The cost of a model
 is (ms with - ms without) / ms without, from the same run of this script.
@@ -45,13 +45,15 @@ import rankine
 from rankine import backend
 backend.init("cpu", threads=2)
 sim = rankine.build(sys.argv[1])
-ms, turb = [], []
-for k in range(int(sys.argv[2])):
+ms, turb, its = [], [], []
+steps, warmup = int(sys.argv[2]), int(sys.argv[3])
+for k in range(warmup + steps):
     st = sim.step()
-    if k >= 5:
+    if k >= warmup:
         ms.append(st["step_ms"]); turb.append(st["turbulence_ms"])
+        its.append(st["pressure_iterations"] + st["divergence_iterations"])
 print("RESULT", json.dumps({"n": sim.fluid.n, "ms": statistics.median(ms), "turb_ms": statistics.median(turb),
-                            "its": st["pressure_iterations"] + st["divergence_iterations"]}))
+                            "its": statistics.mean(its)}))
 '''
 
 RANKINE_CURVES = r'''
@@ -93,17 +95,17 @@ def _scene_file(tmp: Path, r: float, model: str, splish: bool) -> Path:
 def cost(a, tmp, env):
     rows = {}
     for model in a.models.split(","):
-        rk = _run(RANKINE_COST, [str(_scene_file(tmp, a.radius, model, False)), str(a.steps)], env)
+        rk = _run(RANKINE_COST, [str(_scene_file(tmp, a.radius, model, False)), str(a.steps), str(a.warmup)], env)
         sp = {}
         if model in SPLISH_IDS and not a.no_splishsplash:
-            sp = _run(SPLISH, [str(_scene_file(tmp, a.radius, model, True)), str(a.steps), str(tmp / "out")],
+            sp = _run(SPLISH, [str(_scene_file(tmp, a.radius, model, True)), str(a.steps), str(tmp / "out"), str(a.warmup)],
                       dict(env, LD_PRELOAD="/lib/x86_64-linux-gnu/libGLdispatch.so.0"))
         rows[model] = (rk, sp)
         print(f"# {model}: rankine {rk} | splishsplash {sp}", flush=True)
     nan = float("nan")
     rk0, sp0 = rows["none"][0].get("ms", nan), rows["none"][1].get("ms", nan)
     print(f"\ndam break r = {a.radius} m, {rows['none'][0].get('n')} fluid particles (rankine), DFSPH, dt 2 ms, "
-          f"median of {a.steps - 5} steps")
+          f"median of {a.steps} steps after {a.warmup} warm-up steps")
     print("\n| model | rankine ms/step | rankine cost (step) | rankine model stage ms (share of step) | "
           "SPlisHSPlasH ms/step | SPlisHSPlasH cost (step) |")
     print("|---|---|---|---|---|---|")
@@ -155,7 +157,9 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("mode", choices=["cost", "curves"])
     ap.add_argument("--radius", type=float, default=0.0063)
-    ap.add_argument("--steps", type=int, default=60)
+    ap.add_argument("--steps", type=int, default=60, help="cost: timed steps, after the warm-up")
+    ap.add_argument("--warmup", type=int, default=100,
+                    help="cost: untimed steps first (SPlisHSPlasH's 0.8-mass fluid contracts for about 0.1 s)")
     ap.add_argument("--until", type=float, default=1.0)
     ap.add_argument("--out", default=str(HERE / "curves"))
     ap.add_argument("--models", default=",".join(MODELS), help="cost: the models to time (none must be among them)")
