@@ -49,6 +49,15 @@ def test_fluid_fluid_and_fluid_boundary_lists_match_brute_force():
     ff.build(len(x), xf, gx, same=True)
     after = ff.numpy_pairs(len(x))
     assert ff.refills == refills and all(np.array_equal(a, b) for a, b in zip(before, after))
+    # particles reordered (a re-sort): permuting the counts with them keeps every room fitting
+    order = np.random.default_rng(4).permutation(len(x)).astype(np.int32)
+    perm = qd.field(qd.i32, len(x)); perm.from_numpy(order)
+    ff.permute(len(x), perm)
+    xp = _field(x[order]); gp = UniformGrid([0, 0, 0], [1, 1, 1], h, len(x)); gp.build(len(x), xp)
+    ff.build(len(x), xp, gp, same=True)
+    assert ff.refills == refills
+    i, j = ff.numpy_pairs(len(x))
+    assert set(zip(order[i].tolist(), order[j].tolist())) == set(zip(*[a.tolist() for a in before]))
     # squeezed to half the size, every count outgrows its room: the second walk places the runs again
     xq = (0.5 * x).astype(np.float32)
     gq = UniformGrid([0, 0, 0], [1, 1, 1], h, len(x)); gq.build(len(x), _field(xq))

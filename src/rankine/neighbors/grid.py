@@ -19,6 +19,7 @@ import quadrants as qd
 
 from ..kernels.cubic_spline import LAPLACIAN_EPS, PI, grad_w_factor_inv
 from ..kernels.reduce import ExclusiveScan
+from ..particles.container import kernel_copy, kernel_gather
 
 vec3 = qd.types.vector(3, qd.f32)
 ivec3 = qd.types.vector(3, qd.i32)
@@ -196,7 +197,8 @@ class NeighborList:
     has room for its count at the last build plus ``slack`` entries (fluid-fluid counts change little
     from one step to the next), so one walk over the 27 cells both counts and fills; when some
     particle's room was short, a prefix sum of the true counts places the runs again and a second
-    walk fills them. A run lists its neighbours in the same order either way. The pair
+    walk fills them (``permute`` keeps the counts with their particles when the particles are
+    reordered). A run lists its neighbours in the same order either way. The pair
     storage grows by a quarter when a build needs more. With ``slack`` None every build counts
     first (a walk without writes), then fills: for lists whose counts jump, like the fluid-boundary
     list (a particle reaching a wall).
@@ -254,6 +256,13 @@ class NeighborList:
             self._fit(self.scan(self.cnt, self.start, n))
             walk(fill)
         self.known = n
+
+    def permute(self, n: int, perm):
+        """The particles were reordered (new[k] = old[perm[k]]): reorder the last build's counts with
+        them, so that the next build's rooms still fit their particles."""
+        if self.slack is not None and self.known:
+            kernel_gather(min(self.known, n), self.cnt, self.room, perm)
+            kernel_copy(min(self.known, n), self.room, self.cnt)
 
     def clear(self):
         """No particle has neighbours (a scene without boundary samples)."""

@@ -18,6 +18,7 @@ class NeighborSearch:
         self.grid.build(n, fluid["x"])
         if self.steps % self.sort_interval == 0:
             fluid.permute(self.grid.order)
+            self.ff.permute(n, self.grid.order)
             self.grid.build(n, fluid["x"])
         self.steps += 1
         self.ff.build(n, fluid["x"], self.grid, same=True)

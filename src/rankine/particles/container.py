@@ -32,13 +32,13 @@ _NP = {"f32": np.float32, "i32": np.int32}
 
 
 @qd.kernel
-def _kernel_gather(n: qd.i32, src: qd.template(), dst: qd.template(), perm: qd.template()):
+def kernel_gather(n: qd.i32, src: qd.template(), dst: qd.template(), perm: qd.template()):
     for k in range(n):
         dst[k] = src[perm[k]]
 
 
 @qd.kernel
-def _kernel_copy(n: qd.i32, src: qd.template(), dst: qd.template()):
+def kernel_copy(n: qd.i32, src: qd.template(), dst: qd.template()):
     for k in range(n):
         dst[k] = src[k]
 
@@ -188,5 +188,5 @@ class ParticleSet:
             if key not in self._scratch:
                 self._scratch[key] = _alloc(spec, self.capacity)
             tmp = self._scratch[key]
-            _kernel_gather(self.n, self.fields[name], tmp, perm)
-            _kernel_copy(self.n, tmp, self.fields[name])
+            kernel_gather(self.n, self.fields[name], tmp, perm)
+            kernel_copy(self.n, tmp, self.fields[name])
