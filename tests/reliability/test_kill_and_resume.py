@@ -77,8 +77,9 @@ def test_sigkill_at_a_random_moment_then_resume(seed, tmp_path, ref):
     out = tmp_path / "run"
     proc = start(out)
     wait_for_checkpoint(proc, out)
-    # a random moment within the first half of the stepping (the reference's, on this machine)
-    stepping = sum(float(r["step_ms"]) for r in rows(ref)) / 1e3
+    # a random moment within the first half of the stepping (the reference's, on this machine; from its
+    # median step: its first steps include compiling the kernels, which this run may find cached)
+    stepping = np.median([float(r["step_ms"]) for r in rows(ref)]) * len(rows(ref)) / 1e3
     time.sleep(random.Random(seed).uniform(0.0, 0.5 * stepping))
     proc.send_signal(signal.SIGKILL)
     proc.wait()
