@@ -1,14 +1,16 @@
 """Side-by-side: the same SPlisHSPlasH-format dam break in rankine and in SPlisHSPlasH.
 
 Usage: python benchmarks/bench_vs_splishsplash.py [--radii 0.01,0.0063] [--solvers dfsph,iisph]
-           [--warmup 100] [--steps 100] [--repeat 1] [--rankine-mass-factor F] [--rankine-max-error E]
+           [--warmup 100] [--steps 100] [--repeat 1] [--max-error 0.05] [--rankine-max-error E]
+           [--rankine-mass-factor F]
 
 Both run the same scene file (Akinci boundary particles, boundaryHandlingMethod 0; DFSPH
-(simulationMethod 4) or IISPH (3); fixed dt 2 ms; maxError 0.05 %, maxErrorV 0.1 %; standard
+(simulationMethod 4) or IISPH (3); fixed dt 2 ms; maxError 0.05 % (--max-error), maxErrorV 0.1 %, both in
+the solver's block, the only place pysplishsplash 2.19 reads them from; standard
 viscosity 0.01) in their own subprocess with 2 threads. Both first run --warmup steps untimed:
 SPlisHSPlasH gives every particle 0.8 rho0 (2r)^3 of mass, so its fluid starts 20 % under-dense and
-contracts for about 0.1 s, during which its solver has nearly nothing to do (4.3 iterations a step
-at 30K in steps 5-60 against 59 in steps 100-200). Then over the --steps timed steps: ms per step
+contracts for about 0.1 s, during which its solver has nearly nothing to do (at its default 0.01 %:
+4.3 iterations a step at 30K in steps 5-60 against 59 in steps 100-200). Then over the --steps timed steps: ms per step
 (median; rankine's is the wall time of the whole Simulation.step call, stats included; with
 --repeat, the median over alternating runs), ratio, the ratio per particle (SPlisHSPlasH fills the
 same block with one particle fewer per axis), iterations per step of the density and of the
@@ -41,13 +43,18 @@ BOX = ROOT / "src" / "rankine" / "scenes" / "models" / "UnitBox.obj"
 SOLVER_IDS = {"dfsph": 4, "iisph": 3, "wcsph": 0}
 
 
-def scene(r: float, box: str, solver: str) -> dict:
+def scene(r: float, box: str, solver: str, max_error: float = 0.05) -> dict:
+    # pysplishsplash 2.19 reads the solver settings only from the solver's block ("DFSPH", "IISPH"): the same
+    # keys flat in Configuration (as in SPlisHSPlasH's own older example scenes) are silently ignored and it
+    # runs at its default maxError 0.01 %. Both scripts print the tolerance their solver ended up with.
+    block = {"maxIterations": 100, "maxError": max_error}
+    if solver == "dfsph":
+        block.update(maxIterationsV=100, maxErrorV=0.1, enableDivergenceSolver=True)
     return {
         "Configuration": {"particleRadius": r, "timeStepSize": 0.002, "cflMethod": 0,
                           "simulationMethod": SOLVER_IDS[solver],
                           "boundaryHandlingMethod": 0, "gravitation": [0, -9.81, 0], "stopAt": 10.0,
-                          "maxIterations": 100, "maxError": 0.05, "maxIterationsV": 100, "maxErrorV": 0.1,
-                          "enableDivergenceSolver": True, "dataExportFPS": 25, "enableVTKExport": False},
+                          solver.upper(): block, "dataExportFPS": 25, "enableVTKExport": False},
         "Materials": [{"id": "Fluid", "density0": 1000, "viscosityMethod": 1, "viscosity": 0.01}],
         "RigidBodies": [{"geometryFile": box, "translation": [0.8, 0.5, 0.3], "scale": [1.6, 1.0, 0.6],
                          "isDynamic": False, "isWall": True, "mapInvert": True}],
@@ -83,6 +90,7 @@ for k in range(warmup + steps):
             rho = sim.densities()
             errs.append(float(100 * np.maximum(rho - sim.rho0, 0).mean() / sim.rho0))
 print("RESULT", json.dumps({"n": sim.fluid.n, "nb": sim.boundary.n, "ms": statistics.median(ms),
+      "max_error": float(sim.solver.p.maxError),
       "its": statistics.mean(its_d), "its_v": statistics.mean(its_v), "err": st["density_error_avg"],
       "build_s": build_s, "startup_s": startup_s, "err_measured": statistics.mean(errs),
       "stages": {k: statistics.median(v) for k, v in stages.items()},
@@ -117,7 +125,9 @@ def cb():
         sim = sph.Simulation.getCurrent()
         fm = sim.getFluidModel(0)
         nb = sum(sim.getBoundaryModel(k).numberOfParticles() for k in range(sim.numberOfBoundaryModels()))
+        ts = sim.getTimeStep()
         print("RESULT", json.dumps({"n": fm.numActiveParticles(), "nb": nb, "ms": statistics.median(times),
+              "max_error": ts.getValueFloat(ts.MAX_ERROR),
               "err_measured": statistics.mean(errs), "its": statistics.mean(its_d), "its_v": statistics.mean(its_v),
               "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}), flush=True)
         os._exit(0)          # pysplishsplash 2.19 segfaults in its teardown here
@@ -161,8 +171,10 @@ def main():
                     help="steps run before the timed window (default 100 = 0.2 s: SPlisHSPlasH's 0.8 rho0 (2r)^3 "
                          "particles start 20 %% under-dense and need no pressure while they contract)")
     ap.add_argument("--solvers", default="dfsph,iisph")
+    ap.add_argument("--max-error", type=float, default=0.05,
+                    help="the scene's maxError [%%] for both codes (default 0.05; 0.01 is both codes' default)")
     ap.add_argument("--rankine-max-error", type=float, default=None,
-                    help="run rankine with this maxError [%%] instead of the scene's 0.05 (to compare at the same "
+                    help="run rankine with this maxError [%%] instead of --max-error (to compare at the same "
                          "measured density error; the table says so)")
     ap.add_argument("--rankine-mass-factor", type=float, default=None,
                     help="run rankine with this Configuration.particleMassFactor (0.8 is SPlisHSPlasH's particle "
@@ -179,12 +191,11 @@ def main():
     for solver in a.solvers.split(","):
         for r in [float(v) for v in a.radii.split(",")]:
             f = tmp / f"dambreak_{solver}_{r}.json"
-            f.write_text(json.dumps(scene(r, str(tmp / "UnitBox.obj"), solver), indent=1))
+            f.write_text(json.dumps(scene(r, str(tmp / "UnitBox.obj"), solver, a.max_error), indent=1))
             frk = f
             if a.rankine_max_error is not None or a.rankine_mass_factor is not None:
-                s = scene(r, str(tmp / "UnitBox.obj"), solver)
-                if a.rankine_max_error is not None:
-                    s["Configuration"]["maxError"] = a.rankine_max_error
+                s = scene(r, str(tmp / "UnitBox.obj"), solver,
+                          a.max_error if a.rankine_max_error is None else a.rankine_max_error)
                 if a.rankine_mass_factor is not None:
                     s["Configuration"]["particleMassFactor"] = a.rankine_mass_factor
                 frk = tmp / f"dambreak_{solver}_{r}_rk.json"
@@ -200,8 +211,8 @@ def main():
     print("\n| scene | fluid particles (rk / sph) | boundary samples (rk / sph) | solver | rankine ms/step | "
           "SPlisHSPlasH ms/step | ratio | ratio per particle | "
           "iterations/step density + divergence (rk / sph) | density err % measured (rk / sph) | rankine solver err % | RSS MB (rk / sph) | "
-          "rankine start-up s |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "rankine start-up s | maxError % run (rk / sph) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for solver, r, rk, sp in rows:
         ratio = rk.get("ms", nan) / sp["ms"] if "ms" in sp and "ms" in rk else nan
         per = ratio * sp.get("n", nan) / rk.get("n", nan) if rk.get("n") else nan
@@ -210,7 +221,8 @@ def main():
               f"{rk.get('its', nan):.1f} + {rk.get('its_v', nan):.1f} / {sp.get('its', nan):.1f} + "
               f"{sp.get('its_v', nan):.1f} | "
               f"{rk.get('err_measured', nan):.3f} / {sp.get('err_measured', nan):.3f} | {rk.get('err', nan):.4f} | "
-              f"{rk.get('rss_mb', 0):.0f} / {sp.get('rss_mb', 0):.0f} | {rk.get('startup_s', nan):.1f} |")
+              f"{rk.get('rss_mb', 0):.0f} / {sp.get('rss_mb', 0):.0f} | {rk.get('startup_s', nan):.1f} | "
+              f"{rk.get('max_error', nan):.3g} / {sp.get('max_error', nan):.3g} |")
     for solver, r, rk, sp in rows:
         if "stages" in rk:
             print(f"\nrankine {solver} stages at r={r} (median ms): "
@@ -220,7 +232,7 @@ def main():
             print(f"\nms per step of each run at {solver} r={r}: rankine {[round(v, 1) for v in rk.get('ms_runs', [])]}, "
                   f"SPlisHSPlasH {[round(v, 1) for v in sp.get('ms_runs', [])]}")
     if a.rankine_max_error is not None:
-        print(f"\nrankine ran with maxError {a.rankine_max_error} % (SPlisHSPlasH with the scene's 0.05 %)")
+        print(f"\nrankine ran with maxError {a.rankine_max_error} % (SPlisHSPlasH with the scene's {a.max_error} %)")
     if a.rankine_mass_factor is not None:
         print(f"\nrankine ran with particleMassFactor {a.rankine_mass_factor} (SPlisHSPlasH's mass is 0.8 rho0 (2r)^3)")
     print(f"\n{a.warmup} warm-up steps, then {a.steps} timed steps; the measured density error is the mean over "
