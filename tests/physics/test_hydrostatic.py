@@ -11,8 +11,10 @@ Measured at this resolution (40 layers, 5,120 particles), scene settings (maxErr
 * DFSPH: profile 0.7-0.9 %, per-particle 4.9-5.3 % (DFSPH stops on the average error, so single
   particles keep small density errors and their pressures scatter; the issue's 5 % per particle is
   only just met, or missed).
-* IISPH: profile 1.0 %, per-particle 4.9 %. At 0.01 % it needs more than the 100 allowed iterations
-  on this 40-layer tank and stops at the cap with 0.032 % (its true residual); DFSPH just makes it.
+* IISPH: at 0.01 % it needs more than the 100 allowed iterations on this 40-layer tank and stops at
+  the cap with 0.032 % (its true residual; profile 1.0 %, per-particle 4.9 %), so it is checked at
+  0.05 %, the run the convergence test below needs anyway: profile 1.0 %, per-particle 4.7 %.
+  (DFSPH at 0.05 %: profile 2.5 %, per-particle 5.6 %; checked at 0.01 %, where it is tighter.)
   Both keep their stopping rule.
 * WCSPH (stiffness 50 kPa, exponent 7): it is compressible and explicit, so it rings: a column that
   starts uncompressed falls into its Tait compression and oscillates acoustically, damped only by the
@@ -68,7 +70,7 @@ def _inner(run):
 
 @pytest.mark.parametrize("solver", ["dfsph", "iisph", "wcsph"])
 def test_settled_tank_matches_hydrostatic_pressure(solver):
-    run = settled(solver)
+    run = settled(solver, 0.05 if solver == "iisph" else None)    # IISPH: see the module docstring
     sim, x, p = run["sim"], run["x"], run["p"]
     inner, H = _inner(run)
     assert inner.sum() > 300

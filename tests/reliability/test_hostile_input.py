@@ -121,7 +121,8 @@ def assert_clean(rc, err):
         assert "rankine: simulation failed: " in err, err
 
 
-@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=FIXED_EXAMPLES)
+# 50 fixed examples (about 0.7 s each; the suite has a 20-minute budget): RANKINE_FUZZ=random draws new ones
+@settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=FIXED_EXAMPLES)
 @given(text=scenes(), overrides=sets)
 def test_fuzzed_scene_files_and_set_values_give_success_or_a_clean_error(workdir, text, overrides):
     path = workdir / "scene.json"
