@@ -6,20 +6,76 @@ process with one architecture, so every Simulation in a process shares it: askin
 architecture later is an error, never a silent switch. A CUDA request on a machine without a GPU
 fails with a clear message instead of quadrants' default silent CPU fallback.
 
-quadrants keeps at most 512 field trees per process (fields allocated between two kernel launches
-share one; a Simulation makes about ten). A process that builds many Simulations one after another
-(a test session, a parameter sweep in one worker) calls ``reset()`` between them: it frees every
-field and compiled kernel (kernels reload from the on-disk cache), so earlier Simulations must not
-be used afterwards.
+quadrants compiles a kernel once for every distinct field it is handed (fields are template
+arguments), so a new Simulation with new fields re-instantiates its 50-70 kernels: 2-4 s, even with
+the on-disk cache. Fields are therefore allocated through ``field()``: when the object that owns
+them is collected (its Simulation is gone), they go to a pool, and the next allocation of the same
+type and shape takes one back, zeroed, with its kernels already compiled. A second Simulation of the
+same scene in a process then builds and takes its first step in milliseconds, and makes no new
+field trees. quadrants keeps at most 512 field trees per process (fields allocated between two
+kernel launches share one; a Simulation of new shapes makes about ten): a process that builds many
+Simulations of different sizes (a fuzz test, a resolution sweep in one worker) calls ``reset()``
+between them: it frees every field, pooled or not, and every compiled kernel (kernels reload from
+the on-disk cache), so earlier Simulations must not be used afterwards. Kernels are compiled
+without fast math, so that a kernel instantiated for pooled fields gives the same bits as one for
+fresh fields.
 """
 from __future__ import annotations
 
+import gc
+import heapq
 import os
+import weakref
 
 import quadrants as qd
 
 ARCHES = ("cpu", "cuda")
 _state: dict = {}
+_pool: dict[tuple, list] = {}     # (dtype, dim, shape) -> heap of (allocation number, field) of collected owners
+_generation = [0]                 # bumped by reset(): fields of an earlier generation are gone
+_allocated = [0]                  # fields made so far (their allocation numbers)
+
+
+def field(dtype, shape: int, owner, dim: int = 1):
+    """A zeroed field of ``shape`` entries: scalars (dim 1), vectors of ``dim`` or 3x3 matrices (dim 9),
+    returned to the pool when ``owner`` is collected. Nothing else may keep it past its owner.
+    The pool hands out the earliest-made field of the kind first: a Simulation that allocates in the
+    same order as the one before it gets every field in the same role, so each kernel finds its
+    instance for exactly that combination of fields already compiled."""
+    key = (str(dtype), int(dim), int(shape))
+    free = _pool.get(key)
+    if free:
+        number, f = heapq.heappop(free)
+        _kernel_zero(f)
+    else:
+        number = _allocated[0]
+        _allocated[0] += 1
+        if dim == 1:
+            f = qd.field(dtype, shape=shape)
+        elif dim == 9:
+            f = qd.Matrix.field(3, 3, dtype, shape=shape)
+        else:
+            f = qd.Vector.field(dim, dtype, shape=shape)
+    weakref.finalize(owner, _give_back, _generation[0], key, number, f).atexit = False
+    return f
+
+
+@qd.kernel
+def _kernel_zero(f: qd.template()):
+    # (field.fill is recompiled at every call for vector fields: quadrants cannot cache its tuple argument)
+    for i in qd.grouped(f):
+        f[i] = 0                 # broadcast to vectors and matrices; also clears NaN left by a blown-up run
+
+
+def _give_back(generation: int, key: tuple, number: int, f):
+    if generation == _generation[0]:
+        heapq.heappush(_pool.setdefault(key, []), (number, f))
+
+
+def collect() -> None:
+    """Collect unreachable Simulations now (cycles keep them until the garbage collector runs), so
+    that their fields are in the pool for the next one."""
+    gc.collect()
 
 
 class BackendError(RuntimeError):
@@ -38,7 +94,11 @@ def init(arch: str = "cpu", threads: int | None = None, debug: bool = False) -> 
         return arch
     cache = os.environ.get("RANKINE_KERNEL_CACHE",
                            os.path.join(os.path.expanduser("~"), ".cache", "rankine", "kernels"))
-    kw = dict(default_fp=qd.f32, default_ip=qd.i32, log_level="error", offline_cache=True,
+    # fast_math off: with it, LLVM may compile a kernel differently (reassociating sums) for a different
+    # combination of field trees, so a Simulation given pooled fields would round differently from a
+    # fresh one (measured: boundary volumes 2e-11 apart); without it every combination gives the same
+    # bits. Cost on the 30K dam break: within this machine's noise (63-67 against 65-76 ms a step).
+    kw = dict(default_fp=qd.f32, default_ip=qd.i32, log_level="error", offline_cache=True, fast_math=False,
               offline_cache_file_path=cache, debug=debug)
     if threads:
         kw["cpu_max_num_threads"] = int(threads)
@@ -59,6 +119,8 @@ def reset() -> None:
     if not _state:
         return
     settings = dict(_state)
+    _pool.clear()
+    _generation[0] += 1
     qd.reset()
     _state.clear()
     init(settings["arch"], settings["threads"], settings["debug"])

@@ -26,6 +26,7 @@ import math
 import numpy as np
 import quadrants as qd
 
+from .. import backend
 from ..geometry.sampling import rotation_matrix
 
 vec3 = qd.types.vector(3, qd.f32)
@@ -147,8 +148,8 @@ class Sources:
         if len(sinks) > MAX_BOXES:
             raise ValueError(f"Sinks: at most {MAX_BOXES} sink boxes are supported")
         self.nbox = len(sinks)
-        self.box_lo = qd.Vector.field(3, qd.f32, shape=MAX_BOXES)
-        self.box_hi = qd.Vector.field(3, qd.f32, shape=MAX_BOXES)
+        self.box_lo = backend.field(qd.f32, MAX_BOXES, self, 3)
+        self.box_hi = backend.field(qd.f32, MAX_BOXES, self, 3)
         if sinks:
             lo = np.zeros((MAX_BOXES, 3), np.float32)
             hi = np.zeros((MAX_BOXES, 3), np.float32)
@@ -163,7 +164,7 @@ class Sources:
     def remove(self, sim) -> int:
         f = sim.fluid
         if self.keep is None or self.keep.shape[0] < f.capacity:
-            self.keep = qd.field(qd.i32, shape=f.capacity)
+            self.keep = backend.field(qd.i32, f.capacity, self)
         lo, hi = self.domain
         rb = self.reuse_box
         counts = _kernel_mark_keep(f.n, f["x"], vec3(*lo), vec3(*hi), self.nbox, self.box_lo, self.box_hi,

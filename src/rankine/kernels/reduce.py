@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import quadrants as qd
 
+from .. import backend
+
 FIXED_SCALE = 2.0 ** 20          # fixed-point units per kg/m^3
 
 
@@ -66,6 +68,6 @@ class ExclusiveScan:
     def __call__(self, cnt, out, n: int) -> int:
         blocks = (int(n) + SCAN_BLOCK - 1) // SCAN_BLOCK
         if self.block_sum is None or self.block_sum.shape[0] < max(blocks, 1):
-            self.block_sum = qd.field(qd.i32, shape=max(int(blocks * 1.25) + 4, 1))
+            self.block_sum = backend.field(qd.i32, max(int(blocks * 1.25) + 4, 1), self)
         _kernel_scan_blocks(n, cnt, out, self.block_sum)
         return int(_kernel_scan_offsets(n, self.block_sum, out))

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 import quadrants as qd
 
+from .. import backend
 from ..kernels.cubic_spline import LAPLACIAN_EPS, PI, grad_w_factor_inv
 from ..kernels.reduce import ExclusiveScan
 from ..particles.container import kernel_copy, kernel_gather
@@ -160,17 +161,17 @@ class UniformGrid:
                              f"(box {self.lo} .. {hi}, cell {h} m); shrink the domain or enlarge particleRadius")
         self.dims = [int(d) for d in dims]
         self.ncell = int(np.prod(dims))
-        self.count = qd.field(qd.i32, shape=self.ncell)
-        self.start = qd.field(qd.i32, shape=self.ncell + 1)
+        self.count = backend.field(qd.i32, self.ncell, self)
+        self.start = backend.field(qd.i32, self.ncell + 1, self)
         self.scan = ExclusiveScan()
         self._alloc(capacity)
 
     def _alloc(self, capacity: int):
         self.capacity = max(int(capacity), 1)
-        self.sorted_x = qd.Vector.field(3, qd.f32, shape=self.capacity)   # positions in cell order
-        self.cell_of = qd.field(qd.i32, shape=self.capacity)
-        self.slot = qd.field(qd.i32, shape=self.capacity)
-        self.order = qd.field(qd.i32, shape=self.capacity)
+        self.sorted_x = backend.field(qd.f32, self.capacity, self, 3)   # positions in cell order
+        self.cell_of = backend.field(qd.i32, self.capacity, self)
+        self.slot = backend.field(qd.i32, self.capacity, self)
+        self.order = backend.field(qd.i32, self.capacity, self)
 
     @property
     def args(self):
@@ -216,17 +217,17 @@ class NeighborList:
 
     def _alloc_particles(self, capacity: int):
         self.capacity = max(int(capacity), 1)
-        self.cnt = qd.field(qd.i32, shape=self.capacity)
-        self.room = qd.field(qd.i32, shape=self.capacity if self.slack is not None else 1)
-        self.start = qd.field(qd.i32, shape=self.capacity + 1)
-        self.span = qd.Vector.field(2, qd.i32, shape=self.capacity)
+        self.cnt = backend.field(qd.i32, self.capacity, self)
+        self.room = backend.field(qd.i32, self.capacity if self.slack is not None else 1, self)
+        self.start = backend.field(qd.i32, self.capacity + 1, self)
+        self.span = backend.field(qd.i32, self.capacity, self, 2)
         self.known = 0
 
     def _alloc_pairs(self, pairs: int):
         self.pair_capacity = max(int(pairs), 1)
-        self.nbr = qd.field(qd.i32, shape=self.pair_capacity)
-        self.grad = qd.Vector.field(3, qd.f32, shape=self.pair_capacity if self.gradients else 1)
-        self.lap = qd.field(qd.f32, shape=self.pair_capacity if self.gradients else 1)
+        self.nbr = backend.field(qd.i32, self.pair_capacity, self)
+        self.grad = backend.field(qd.f32, self.pair_capacity if self.gradients else 1, self, 3)
+        self.lap = backend.field(qd.f32, self.pair_capacity if self.gradients else 1, self)
 
     def _fit(self, total: int):
         if total > self.pair_capacity:

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 import quadrants as qd
 
+from .. import backend
+
 
 @dataclass(frozen=True)
 class FieldSpec:
@@ -68,14 +70,8 @@ def _kernel_keep_order(n: qd.i32, keep: qd.template(), perm: qd.template()) -> q
     return m
 
 
-def _alloc(spec: FieldSpec, capacity: int):
-    dt = _DT[spec.dtype]
-    if spec.dim == 1:
-        field = qd.field(dt, shape=capacity)
-    elif spec.dim == 9:
-        field = qd.Matrix.field(3, 3, dt, shape=capacity)
-    else:
-        field = qd.Vector.field(spec.dim, dt, shape=capacity)
+def _alloc(spec: FieldSpec, capacity: int, owner):
+    field = backend.field(_DT[spec.dtype], capacity, owner, spec.dim)
     if spec.initial:
         field.fill(spec.initial)
     return field
@@ -100,7 +96,7 @@ class ParticleSet:
                                  f"({old.owner}: {old.dtype}x{old.dim}, {spec.owner}: {spec.dtype}x{spec.dim})")
             return self.fields[spec.name]
         self.specs[spec.name] = spec
-        self.fields[spec.name] = _alloc(spec, self.capacity)
+        self.fields[spec.name] = _alloc(spec, self.capacity, self)
         return self.fields[spec.name]
 
     def __getitem__(self, name: str):
@@ -131,7 +127,7 @@ class ParticleSet:
             keep = {k: self.fields[k].to_numpy()[: self.n] for k, s in self.specs.items() if s.persistent}
             self.capacity = new_cap
             for name, spec in self.specs.items():
-                self.fields[name] = _alloc(spec, new_cap)
+                self.fields[name] = _alloc(spec, new_cap, self)
             self._scratch.clear()
             for name, arr in keep.items():
                 self.set_numpy(name, arr)
@@ -165,7 +161,7 @@ class ParticleSet:
         many were dropped. Every persistent field moves together."""
         key = ("compact-order",)          # not a (dtype, dim) key: permute() uses those as its buffers
         if key not in self._scratch:
-            self._scratch[key] = _alloc(FieldSpec("perm", dtype="i32"), self.capacity)
+            self._scratch[key] = _alloc(FieldSpec("perm", dtype="i32"), self.capacity, self)
         perm = self._scratch[key]
         kept = int(_kernel_keep_order(self.n, keep, perm))
         dropped = self.n - kept
@@ -186,7 +182,7 @@ class ParticleSet:
                 continue
             key = (spec.dtype, spec.dim)
             if key not in self._scratch:
-                self._scratch[key] = _alloc(spec, self.capacity)
+                self._scratch[key] = _alloc(spec, self.capacity, self)
             tmp = self._scratch[key]
             kernel_gather(self.n, self.fields[name], tmp, perm)
             kernel_copy(self.n, tmp, self.fields[name])

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import registry
+from .. import backend, registry
 from ..forces.gravity import Gravity
 from ..forces.viscosity_standard import StandardViscosity
 from ..forces.xsph import XSPH
@@ -302,6 +302,7 @@ def build(loaded: LoadedScene | dict | str, overrides=None):
     solver_cls = registry.get("pressure", cfg.simulationMethod)
     solver = solver_cls(getattr(cfg, solver_cls.block))
     capacity = len(x) + (material.maxEmitterParticles if scene.Emitters else 0)
+    backend.collect()          # earlier Simulations' fields back to the pool (their compiled kernels with them)
     sim = Simulation(x=x, v=v, particle_radius=r, rho0=material.density0, gravity=cfg.gravitation,
                      boundary_points=bx, boundary_body=bbody, boundary_group=bgroup, solver=solver,
                      stages=stages_for(scene, material), config=cfg, domain=(lo, hi), meshes=meshes,
