@@ -18,20 +18,28 @@ import numpy as np
 import quadrants as qd
 
 from ..kernels.cubic_spline import w
-from ..neighbors.grid import NeighborList, UniformGrid
+from ..neighbors.grid import UniformGrid, cell3, column, ivec3, vec3
 from ..particles.container import FieldSpec, ParticleSet
 
 
 @qd.kernel
-def _kernel_volume(n: qd.i32, xb: qd.template(), group: qd.template(), nbr: qd.template(), off: qd.template(),
-                   h: qd.f32, vol: qd.template()):
-    # [AIA+12] eq. 4: V_b = 1 / sum_k W_bk over boundary samples of the same group (self term included)
+def _kernel_volume(n: qd.i32, xb: qd.template(), group: qd.template(), h: qd.f32, lo: vec3, inv_cell: qd.f32,
+                   dims: ivec3, cstart: qd.template(), order: qd.template(), ys: qd.template(), vol: qd.template()):
+    # [AIA+12] eq. 4: V_b = 1 / sum_k W_bk over boundary samples of the same group (self term included),
+    # summed straight from the grid (cell order, as a neighbour list would hold them): one pass, no pair storage
+    h2 = h * h
     for b in range(n):
+        xi = xb[b]
+        c = cell3(xi, lo, inv_cell, dims)
         s = w(0.0, h)
-        for k in range(off[b][0], off[b][1]):
-            j = nbr[k]
-            if group[j] == group[b]:
-                s += w((xb[b] - xb[j]).norm(), h)
+        for gx in range(qd.max(c[0] - 1, 0), qd.min(c[0] + 2, dims[0])):
+            for gy in range(qd.max(c[1] - 1, 0), qd.min(c[1] + 2, dims[1])):
+                cr = column(gx, gy, c, dims, cstart)
+                for t in range(cr[0], cr[1]):
+                    j = order[t]
+                    d = xi - ys[t]
+                    if d.dot(d) < h2 and j != b and group[j] == group[b]:
+                        s += w(d.norm(), h)
         vol[b] = 1.0 / s
 
 
@@ -69,6 +77,5 @@ class Boundary:
             return
         x = self.set["x"]
         self.grid.build(self.n, x)
-        among = NeighborList(self.n, gradients=False, slack=None)   # boundary-boundary pairs, only needed here
-        among.build(self.n, x, self.grid, same=True)
-        _kernel_volume(self.n, x, self.set["group"], among.nbr, among.span, self.h, self.set["volume"])
+        g = self.grid
+        _kernel_volume(self.n, x, self.set["group"], self.h, *g.args, g.start, g.order, g.sorted_x, self.set["volume"])

@@ -28,9 +28,21 @@ ivec2 = qd.types.vector(2, qd.i32)
 
 
 @qd.func
-def _cell3(p, lo, inv_cell: qd.f32, dims):
+def cell3(p, lo, inv_cell: qd.f32, dims):
+    """The (clamped) cell of point p."""
     c = qd.cast(qd.floor((p - lo) * inv_cell), qd.i32)
     return qd.max(qd.min(c, dims - 1), 0)
+
+
+@qd.func
+def column(gx, gy, c, dims, cstart):
+    """The grid slots [s0, s1) of the three cells (gx, gy, c_z - 1 .. c_z + 1), clipped to the grid:
+    a walk over the 27 cells around c is a loop over gx, gy in c_x - 1 .. c_x + 1, c_y - 1 .. c_y + 1
+    (clipped) and over each column's slots, in cell order."""
+    base = (gx * dims[1] + gy) * dims[2]
+    z0 = qd.max(c[2] - 1, 0)
+    z1 = qd.min(c[2] + 1, dims[2] - 1)
+    return ivec2(cstart[base + z0], cstart[base + z1 + 1])
 
 
 @qd.func
@@ -44,7 +56,7 @@ def _kernel_count(n: qd.i32, x: qd.template(), lo: vec3, inv_cell: qd.f32, dims:
     for c in count:
         count[c] = 0
     for i in range(n):
-        c = _flat(_cell3(x[i], lo, inv_cell, dims), dims)
+        c = _flat(cell3(x[i], lo, inv_cell, dims), dims)
         cell_of[i] = c
         slot[i] = qd.atomic_add(count[c], 1)
 
@@ -85,9 +97,9 @@ def _kernel_walk(n: qd.i32, x: qd.template(), ys: qd.template(), same: qd.i32, h
     order; same = 1: the grid holds x itself, skip self). mode 0: cnt[i] = the number of neighbours
     (r < h), branch-free (self is counted and taken off). mode 1: write the neighbours of i into its
     room start[i] .. start[i + 1], as many as fit, cnt[i] = how many there are (all of them), span[i] =
-    the part written; mode 2: also gradW(x_i - y_j) = f x_ij and
-    lap = 1 / (f (r^2 + eps h^2)), so that the Laplacians' x_ij / (r^2 + eps h^2) is lap gradW_ij (0
-    where gradW vanishes). Returns (the largest count, the number of particles whose room was short)."""
+    the part written, with gradW(x_i - y_j) = f x_ij and lap = 1 / (f (r^2 + eps h^2)), so that the
+    Laplacians' x_ij / (r^2 + eps h^2) is lap gradW_ij (0 where gradW vanishes). Returns (the largest
+    count, the number of particles whose room was short)."""
     h2 = h * h
     eps = LAPLACIAN_EPS * h2
     inv_h = 1.0 / h
@@ -96,7 +108,7 @@ def _kernel_walk(n: qd.i32, x: qd.template(), ys: qd.template(), same: qd.i32, h
     short = 0
     for i in range(n):
         xi = x[i]
-        c = _cell3(xi, lo, inv_cell, dims)
+        c = cell3(xi, lo, inv_cell, dims)
         k0 = 0
         room = 0
         if qd.static(mode > 0):
@@ -105,10 +117,8 @@ def _kernel_walk(n: qd.i32, x: qd.template(), ys: qd.template(), same: qd.i32, h
         k = k0
         for gx in range(qd.max(c[0] - 1, 0), qd.min(c[0] + 2, dims[0])):
             for gy in range(qd.max(c[1] - 1, 0), qd.min(c[1] + 2, dims[1])):
-                base = (gx * dims[1] + gy) * dims[2]
-                z0 = qd.max(c[2] - 1, 0)
-                z1 = qd.min(c[2] + 1, dims[2] - 1)
-                for s in range(cstart[base + z0], cstart[base + z1 + 1]):
+                cr = column(gx, gy, c, dims, cstart)
+                for s in range(cr[0], cr[1]):
                     d = xi - ys[s]
                     r2 = d.dot(d)
                     if qd.static(mode == 0):
@@ -118,12 +128,11 @@ def _kernel_walk(n: qd.i32, x: qd.template(), ys: qd.template(), same: qd.i32, h
                         if same == 0 or j != i:
                             if k < room:
                                 nbr[k] = j
-                                if qd.static(mode == 2):
-                                    fw = grad_w_factor_inv(r2, inv_h, gl)
-                                    grad[k] = fw * d
-                                    lap[k] = 0.0
-                                    if fw != 0.0:
-                                        lap[k] = 1.0 / (fw * (r2 + eps))
+                                fw = grad_w_factor_inv(r2, inv_h, gl)
+                                grad[k] = fw * d
+                                lap[k] = 0.0
+                                if fw != 0.0:
+                                    lap[k] = 1.0 / (fw * (r2 + eps))
                             k += 1
         if qd.static(mode == 0):
             k -= same
@@ -191,22 +200,22 @@ class UniformGrid:
 class NeighborList:
     """Compressed neighbour list of the first n particles of x among the particles of a grid.
 
-    The neighbours of particle i are nbr[span[i][0] .. span[i][1]); with ``gradients`` the list
-    also holds grad[k] = gradW(x_i - y_nbr[k]) and lap[k] (x_ij / (r^2 + 0.01 h^2) = lap[k] grad[k],
-    for the Laplacians) at the positions it was built from, which every pass of a step reuses
-    (positions do not change between the neighbour search and the advection). Each particle's run
-    has room for its count at the last build plus ``slack`` entries (fluid-fluid counts change little
-    from one step to the next), so one walk over the 27 cells both counts and fills; when some
-    particle's room was short, a prefix sum of the true counts places the runs again and a second
-    walk fills them (``permute`` keeps the counts with their particles when the particles are
-    reordered). A run lists its neighbours in the same order either way. The pair
-    storage grows by a quarter when a build needs more. With ``slack`` None every build counts
-    first (a walk without writes), then fills: for lists whose counts jump, like the fluid-boundary
-    list (a particle reaching a wall).
+    The neighbours of particle i are nbr[span[i][0] .. span[i][1]), and grad[k] = gradW(x_i - y_nbr[k])
+    and lap[k] (x_ij / (r^2 + 0.01 h^2) = lap[k] grad[k], for the Laplacians) are stored with them at
+    the positions the list was built from, which every pass of a step reuses (positions do not change
+    between the neighbour search and the advection). Each particle's run has room for its count at
+    the last build plus ``slack`` entries (fluid-fluid counts change little from one step to the
+    next), so one walk over the 27 cells both counts and fills; when some particle's room was short,
+    a prefix sum of the true counts places the runs again and a second walk fills them (``permute``
+    keeps the counts with their particles when the particles are reordered). A run lists its
+    neighbours in the same order either way. With ``slack`` None every build counts first (a walk
+    without writes), then fills: for lists whose counts jump, like the fluid-boundary list (a
+    particle reaching a wall). The pair storage (20 bytes a pair) grows by a quarter when a build
+    needs more; the outgrown storage stays allocated until the list is collected (quadrants frees
+    a field only with its whole field tree, and destroying a tree drops every compiled kernel).
     """
 
-    def __init__(self, capacity: int, gradients: bool = True, slack: int | None = 4):
-        self.gradients = bool(gradients)
+    def __init__(self, capacity: int, slack: int | None = 4):
         self.slack = slack
         self.scan = ExclusiveScan()
         self.max_count = 0
@@ -226,8 +235,8 @@ class NeighborList:
     def _alloc_pairs(self, pairs: int):
         self.pair_capacity = max(int(pairs), 1)
         self.nbr = backend.field(qd.i32, self.pair_capacity, self)
-        self.grad = backend.field(qd.f32, self.pair_capacity if self.gradients else 1, self, 3)
-        self.lap = backend.field(qd.f32, self.pair_capacity if self.gradients else 1, self)
+        self.grad = backend.field(qd.f32, self.pair_capacity, self, 3)
+        self.lap = backend.field(qd.f32, self.pair_capacity, self)
 
     def _fit(self, total: int):
         if total > self.pair_capacity:
@@ -244,18 +253,17 @@ class NeighborList:
                              self.cnt, self.start, self.span, self.nbr, self.grad, self.lap, mode)
             return int(r[0]), int(r[1])
 
-        fill = 2 if self.gradients else 1
         short = 1
         if self.slack is not None and self.known:
             _kernel_room(n, min(self.known, n), self.cnt, self.max_count, self.slack, self.room)
             self._fit(self.scan(self.room, self.start, n))
-            self.max_count, short = walk(fill)
+            self.max_count, short = walk(1)
             self.refills += short > 0
         if short:
             if self.slack is None or not self.known:
                 self.max_count, _ = walk(0)
             self._fit(self.scan(self.cnt, self.start, n))
-            walk(fill)
+            walk(1)
         self.known = n
 
     def permute(self, n: int, perm):
