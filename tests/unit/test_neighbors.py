@@ -69,6 +69,38 @@ def test_fluid_fluid_and_fluid_boundary_lists_match_brute_force():
     assert all(abs(np.linalg.norm(xq[a] - xq[b]) - h) < 1e-5 for a, b in got ^ ref)
 
 
+def _runs(lst, n):
+    span = lst.span.to_numpy()[:n]
+    nbr, grad, lap = lst.nbr.to_numpy(), lst.grad.to_numpy(), lst.lap.to_numpy()
+    return [(nbr[a:b], grad[a:b], lap[a:b]) for a, b in span]
+
+
+def test_particles_that_outgrow_their_rooms_are_walked_again_alone():
+    # a few particles crowd together (a splash): only they are walked again, into the free end of the
+    # pair storage, and every run then holds what a list built from scratch holds, in the same order
+    rng = np.random.default_rng(5)
+    h = 0.1
+    x = rng.uniform(0, 1, size=(3000, 3)).astype(np.float32)
+    grid = UniformGrid([0, 0, 0], [1, 1, 1], h, len(x))
+    ff = NeighborList(len(x))
+    for _ in range(2):                                   # the second build has rooms (count + slack)
+        grid.build(len(x), _field(x))
+        ff.build(len(x), _field(x), grid, same=True)
+    refills = ff.refills
+    moved = x.copy()
+    moved[:20] = 0.5 + rng.uniform(-0.01, 0.01, size=(20, 3))   # 20 particles into one small ball
+    grid.build(len(x), _field(moved))
+    ff.build(len(x), _field(moved), grid, same=True)
+    assert ff.refills == refills and ff.relocated >= 20          # no second full walk
+    fresh = NeighborList(len(x))
+    grid.build(len(x), _field(moved))
+    fresh.build(len(x), _field(moved), grid, same=True)
+    for a, b in zip(_runs(ff, len(x)), _runs(fresh, len(x))):
+        assert all(np.array_equal(u, v) for u, v in zip(a, b))
+    span = ff.span.to_numpy()[: len(x)]
+    assert span[:20, 0].min() >= ff.start.to_numpy()[len(x)]    # the movers' runs sit past every room
+
+
 def test_permute_moves_every_persistent_field_together():
     ps = ParticleSet(10)
     ps.add_field(FieldSpec("x", dim=3, persistent=True))

@@ -92,14 +92,16 @@ def _kernel_gather_sorted(n: qd.i32, x: qd.template(), order: qd.template(), xs:
 def _kernel_walk(n: qd.i32, x: qd.template(), ys: qd.template(), same: qd.i32, h: qd.f32,
                  lo: vec3, inv_cell: qd.f32, dims: ivec3, cstart: qd.template(), order: qd.template(),
                  cnt: qd.template(), start: qd.template(), span: qd.template(), nbr: qd.template(),
-                 grad: qd.template(), lap: qd.template(), mode: qd.template()) -> ivec2:
+                 grad: qd.template(), lap: qd.template(), tail: qd.template(), mode: qd.template()) -> ivec2:
     """Walk the 27 cells around each x[i] over the grid's particles (ys: their positions in cell
     order; same = 1: the grid holds x itself, skip self). mode 0: cnt[i] = the number of neighbours
     (r < h), branch-free (self is counted and taken off). mode 1: write the neighbours of i into its
     room start[i] .. start[i + 1], as many as fit, cnt[i] = how many there are (all of them), span[i] =
     the part written, with gradW(x_i - y_j) = f x_ij and lap = 1 / (f (r^2 + eps h^2)), so that the
-    Laplacians' x_ij / (r^2 + eps h^2) is lap gradW_ij (0 where gradW vanishes). Returns (the largest
-    count, the number of particles whose room was short)."""
+    Laplacians' x_ij / (r^2 + eps h^2) is lap gradW_ij (0 where gradW vanishes). mode 2: the same
+    for only the particles whose room was short in the mode-1 walk before (cnt[i] longer than span[i]),
+    each into a run of exactly cnt[i] entries taken from tail[0] on (the free end of the storage).
+    Returns (the largest count, the number of particles whose room was short)."""
     h2 = h * h
     eps = LAPLACIAN_EPS * h2
     inv_h = 1.0 / h
@@ -107,13 +109,19 @@ def _kernel_walk(n: qd.i32, x: qd.template(), ys: qd.template(), same: qd.i32, h
     most = 0
     short = 0
     for i in range(n):
+        if qd.static(mode == 2):
+            if cnt[i] <= span[i][1] - span[i][0]:
+                continue
         xi = x[i]
         c = cell3(xi, lo, inv_cell, dims)
         k0 = 0
         room = 0
-        if qd.static(mode > 0):
+        if qd.static(mode == 1):
             k0 = start[i]
             room = start[i + 1]
+        if qd.static(mode == 2):
+            k0 = qd.atomic_add(tail[0], cnt[i])     # where a run sits does not matter: its order does
+            room = k0 + cnt[i]
         k = k0
         for gx in range(qd.max(c[0] - 1, 0), qd.min(c[0] + 2, dims[0])):
             for gy in range(qd.max(c[1] - 1, 0), qd.min(c[1] + 2, dims[1])):
@@ -205,10 +213,12 @@ class NeighborList:
     the positions the list was built from, which every pass of a step reuses (positions do not change
     between the neighbour search and the advection). Each particle's run has room for its count at
     the last build plus ``slack`` entries (fluid-fluid counts change little from one step to the
-    next), so one walk over the 27 cells both counts and fills; when some particle's room was short,
-    a prefix sum of the true counts places the runs again and a second walk fills them (``permute``
-    keeps the counts with their particles when the particles are reordered). A run lists its
-    neighbours in the same order either way. With ``slack`` None every build counts first (a walk
+    next), so one walk over the 27 cells both counts and fills. The few particles whose room was
+    short (measured at 115K in the flowing dam break: about 2 a step, with counts up by 5-6, in 87 % of
+    the steps) are walked again, alone, into runs at the free end of the storage; only when that is
+    too small does a prefix sum of the true counts place all runs again for a second full walk
+    (``permute`` keeps the counts with their particles when the particles are reordered). A run
+    lists its neighbours in the same order either way, wherever it sits. With ``slack`` None every build counts first (a walk
     without writes), then fills: for lists whose counts jump, like the fluid-boundary list (a
     particle reaching a wall). The pair storage (20 bytes a pair) grows by a quarter when a build
     needs more; the outgrown storage stays allocated until the list is collected (quadrants frees
@@ -221,6 +231,8 @@ class NeighborList:
         self.max_count = 0
         self.known = 0               # particles whose count of the last build is in cnt
         self.refills = 0             # builds that needed the second walk
+        self.relocated = 0           # particles walked again into the free end of the storage
+        self.tail = backend.field(qd.i32, 1, self)
         self._alloc_particles(capacity)
         self._alloc_pairs(16)
 
@@ -250,14 +262,21 @@ class NeighborList:
 
         def walk(mode: int) -> tuple[int, int]:
             r = _kernel_walk(n, x, grid.sorted_x, int(same), grid.h, lo, inv, dims, grid.start, grid.order,
-                             self.cnt, self.start, self.span, self.nbr, self.grad, self.lap, mode)
+                             self.cnt, self.start, self.span, self.nbr, self.grad, self.lap, self.tail, mode)
             return int(r[0]), int(r[1])
 
         short = 1
         if self.slack is not None and self.known:
             _kernel_room(n, min(self.known, n), self.cnt, self.max_count, self.slack, self.room)
-            self._fit(self.scan(self.room, self.start, n))
+            rooms = self.scan(self.room, self.start, n)
+            self._fit(rooms)
             self.max_count, short = walk(1)
+            if short and rooms + short * self.max_count <= self.pair_capacity:
+                # a few particles outgrew their rooms (a splash): walk those again into the free end
+                self.tail[0] = rooms
+                walk(2)
+                self.relocated += short
+                short = 0
             self.refills += short > 0
         if short:
             if self.slack is None or not self.known:
