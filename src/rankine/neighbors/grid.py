@@ -214,12 +214,12 @@ class NeighborList:
     between the neighbour search and the advection). Each particle's run has room for its count at
     the last build plus ``slack`` entries (fluid-fluid counts change little from one step to the
     next), so one walk over the 27 cells both counts and fills. The few particles whose room was
-    short (measured at 115K in the flowing dam break: about 2 a step, with counts up by 5-6, in 87 % of
-    the steps) are walked again, alone, into runs at the free end of the storage; only when that is
-    too small does a prefix sum of the true counts place all runs again for a second full walk
-    (``permute`` keeps the counts with their particles when the particles are reordered). A run
-    lists its neighbours in the same order either way, wherever it sits. With ``slack`` None every build counts first (a walk
-    without writes), then fills: for lists whose counts jump, like the fluid-boundary list (a
+    short (measured in the 115K dam break: 2-10 a step, counts up by 5-6, in 87 % of the steps) are
+    walked again, alone, into runs at the free end of the storage; only when that is too small does
+    a prefix sum of the true counts place all runs again for a second full walk (``permute`` keeps
+    the counts with their particles when the particles are reordered). A run lists its neighbours
+    in the same order either way, wherever it sits. With ``slack`` None every build counts first (a
+    walk without writes), then fills: for lists whose counts jump, like the fluid-boundary list (a
     particle reaching a wall). The pair storage (20 bytes a pair) grows by a quarter when a build
     needs more; the outgrown storage stays allocated until the list is collected (quadrants frees
     a field only with its whole field tree, and destroying a tree drops every compiled kernel).
