@@ -124,3 +124,73 @@ def test_no_fluid_is_generated_inside_a_body(tmp_path):
     lost = expected - sim.fluid.n
     ball = 4 / 3 * math.pi * (0.15 + 1.2 * R) ** 3 / (2 * R) ** 3
     assert lost == pytest.approx(ball, rel=0.15)
+
+
+# -- the numpy mesh operations (geometry/triangles.py) against trimesh and brute force ------------------
+
+def test_close_pairs_match_brute_force():
+    from rankine.geometry.triangles import close_pairs
+    rng = np.random.default_rng(3)
+    a = rng.uniform(0, 1, (700, 3))
+    b = np.concatenate([rng.uniform(-0.2, 0.6, (500, 3)), a[:5] + 1e-12])   # exact near-duplicates too
+    r = 0.07
+    d2 = ((a[:, None, :] - b[None, :, :]) ** 2).sum(-1)
+    ref = set(zip(*np.nonzero(d2 <= r * r)))
+    i, j = close_pairs(a, b, r)
+    assert set(zip(i.tolist(), j.tolist())) == {(int(p), int(q)) for p, q in ref} and len(i) == len(ref) > 100
+    # within one set: each pair once, i < j, the same set as scipy's query_pairs (distance <= r)
+    i, j = close_pairs(a, None, r)
+    ref = cKDTree(a).query_pairs(r)
+    assert set(zip(i.tolist(), j.tolist())) == ref and len(i) == len(ref) > 100 and np.all(i < j)
+    assert len(close_pairs(a, a + 10.0, r)[0]) == 0                     # nothing near: empty, no error
+
+
+@pytest.mark.parametrize("name", ["box", "cylinder", "hemisphere", "propeller"])
+def test_mesh_operations_agree_with_trimesh(name):
+    from rankine.geometry import triangles as T
+    v, f = shapes.make(name, {})
+    v = v * np.array([1.6, 1.0, 0.6]) + 0.3
+    m = trimesh.Trimesh(v, f, process=True)
+    mv, mf = T.merge_vertices(v, f)
+    assert np.array_equal(mv, m.vertices) and np.array_equal(mf, m.faces)      # same order as trimesh
+    np.testing.assert_allclose(T.face_normals(mv, mf), m.face_normals, atol=1e-12)
+    assert T.is_watertight(mf) == m.is_watertight
+    assert sorted(len(p) for p in T.parts(mf)) == sorted(len(p.faces) for p in m.split(only_watertight=False))
+    mine = {tuple(sorted(g)) for g in T.facets(mv, mf)}
+    theirs = {tuple(sorted(g)) for g in m.facets}
+    if name in ("box", "cylinder"):                        # exactly planar facets: the same groups
+        assert mine == theirs
+    # every facet is coplanar and edge-connected, and planar caps / box faces are found
+    n = T.face_normals(mv, mf)
+    assert all(np.all(n[list(g)] @ n[g[0]] > 1 - 1e-9) for g in mine)
+    assert len(mine) >= (6 if name == "box" else 1)
+
+
+def test_obj_reader_polygons_negative_indices_and_errors(tmp_path):
+    from rankine.geometry.mesh import GeometryError, load_mesh
+    p = tmp_path / "quad.obj"
+    p.write_text("# a square as one quad and a triangle with negative indices\nv 0 0 0\nv 1 0 0\nv 1 1 0\n"
+                 "v 0 1 0\nvt 0 0\nvn 0 0 1\nf 1/1/1 2/1/1 3/1/1 4/1/1\nf -4 -2 -1\no ignored\n")
+    v, f = load_mesh(p, "RigidBodies.0.geometryFile")
+    assert v.shape == (4, 3) and f.tolist() == [[0, 1, 2], [0, 2, 3], [0, 2, 3]]
+    bad = tmp_path / "bad.obj"
+    bad.write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 7\n")
+    with pytest.raises(GeometryError, match=r"RigidBodies.0.geometryFile: cannot read mesh .*bad.obj: line 4"):
+        load_mesh(bad, "RigidBodies.0.geometryFile")
+    bad.write_text("v 0 0 zero\n")
+    with pytest.raises(GeometryError, match="line 1"):
+        load_mesh(bad, "here")
+    bad.write_text("v 0 0 0\n")
+    with pytest.raises(GeometryError, match="no triangles"):
+        load_mesh(bad, "here")
+
+
+def test_box_scene_builds_without_trimesh_or_scipy():
+    # the usual wall boxes are sampled with numpy alone: trimesh would add about 76 MB of resident memory
+    import subprocess
+    import sys
+    code = ("import sys, rankine; rankine.build('dam_break', {'Configuration.particleRadius': 0.05}); "
+            "print(sorted(m for m in ('trimesh', 'scipy', 'point_cloud_utils') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip().splitlines()[-1] == "[]"

@@ -71,8 +71,8 @@ def test_fluid_fluid_and_fluid_boundary_lists_match_brute_force():
 
 def _runs(lst, n):
     span = lst.span.to_numpy()[:n]
-    nbr, grad, lap = lst.nbr.to_numpy(), lst.grad.to_numpy(), lst.lap.to_numpy()
-    return [(nbr[a:b], grad[a:b], lap[a:b]) for a, b in span]
+    nbr, fw = lst.nbr.to_numpy(), lst.fw.to_numpy()
+    return [(nbr[a:b], fw[a:b]) for a, b in span]
 
 
 def test_particles_that_outgrow_their_rooms_are_walked_again_alone():

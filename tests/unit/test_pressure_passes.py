@@ -1,10 +1,10 @@
-"""The optimised pressure passes (CSR lists with stored kernel gradients) against plain numpy sums.
+"""The optimised pressure passes (CSR lists with stored kernel gradient factors) against plain numpy sums.
 
-The lists store gradW of every pair when they are built, and the DFSPH/IISPH passes read those
-instead of recomputing them from positions. Here the passes' results on a disturbed dam break
-(fluid against walls, irregular after some steps) are compared with brute-force numpy sums over
-cKDTree pairs in float64: the pair sets, the stored gradients and Laplacian factors, the DFSPH
-factor, D rho/Dt, the pressure acceleration and the viscosity.
+The lists store the factor f of every pair's gradW_ij = f x_ij when they are built, and the
+DFSPH/IISPH passes form the gradients from it instead of recomputing the kernel. Here the passes'
+results on a disturbed dam break (fluid against walls, irregular after some steps) are compared
+with brute-force numpy sums over cKDTree pairs in float64: the pair sets, the stored gradients, the
+DFSPH factor, D rho/Dt, the pressure acceleration and the viscosity.
 """
 import numpy as np
 import pytest
@@ -54,14 +54,8 @@ def test_lists_and_stored_gradients_match_brute_force(sim):
         diff = got ^ ref
         assert all(abs(np.linalg.norm(x[a] - y[b]) - h) < 1e-5 for a, b in diff), f"{len(diff)} pairs differ"
         assert len(ref) > 10 * n if same else len(ref) > n
-        g = lst.grad.to_numpy()[k]
+        g = lst.fw.to_numpy()[k, None] * (x[i] - y[j])
         np.testing.assert_allclose(g, grad_w_np(x[i] - y[j], h), rtol=1e-3, atol=1e-4 * np.abs(g).max())
-        # the Laplacians' x_ij / (r^2 + 0.01 h^2) from the stored factor
-        xij = x[i] - y[j]
-        ref = xij / (np.einsum("ij,ij->i", xij, xij) + 0.01 * h * h)[:, None]
-        got = lst.lap.to_numpy()[k, None] * g
-        inside = np.linalg.norm(xij, axis=1) < 0.999 * h          # gradW, hence the product, vanishes at h
-        np.testing.assert_allclose(got[inside], ref[inside], rtol=2e-3, atol=1e-4 * np.abs(ref).max())
 
 
 def _reference(sim, kappa):
@@ -92,14 +86,14 @@ def test_dfsph_passes_match_numpy_sums(sim):
     kappa = rng.uniform(0, 2e-3, n)
     alpha_ref, div_ref, dv_ref = _reference(sim, kappa)
 
-    _kernel_factor(n, f["m"], nb.ff.nbr, nb.ff.span, nb.ff.grad, b["volume"], nb.fb.nbr, nb.fb.span, nb.fb.grad,
-                   sim.rho0, f["alpha"])
+    _kernel_factor(n, f["x"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.fw, b["x"], b["volume"], nb.fb.nbr, nb.fb.span,
+                   nb.fb.fw, sim.rho0, f["alpha"])
     alpha = f.numpy("alpha")
     np.testing.assert_allclose(alpha, alpha_ref, rtol=2e-3)
 
     # the divergence mode's kappa is dt max(D rho/Dt, 0) alpha / dt^2: D rho/Dt read back from it
-    _kernel_kappa(n, f["v"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.grad, b["v"], b["volume"], nb.fb.nbr, nb.fb.span,
-                  nb.fb.grad, sim.rho0, dt, f["rho"], f["alpha"], f["kappa"], 1, 0)
+    _kernel_kappa(n, f["x"], f["v"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.fw, b["x"], b["v"], b["volume"], nb.fb.nbr,
+                  nb.fb.span, nb.fb.fw, sim.rho0, dt, f["rho"], f["alpha"], f["kappa"], 1, 0)
     got = f.numpy("kappa") * dt / np.maximum(alpha, 1e-30)
     ref = np.maximum(div_ref, 0.0)
     scale = np.abs(div_ref).max()

@@ -10,30 +10,34 @@ from __future__ import annotations
 
 import quadrants as qd
 
+from ..kernels.cubic_spline import LAPLACIAN_EPS
+from ..neighbors.grid import PairFactor, PairIndex
+
 DIM = 3
 
 
 @qd.kernel
-def _kernel_viscosity(n: qd.i32, v: qd.template(), vf: qd.template(), rho: qd.template(), nbr: qd.template(),
-                      off: qd.template(), gw: qd.template(), lw: qd.template(), vb: qd.template(), vol: qd.template(),
-                      nbrb: qd.template(), offb: qd.template(), gwb: qd.template(), lwb: qd.template(), rho0: qd.f32,
-                      nu: qd.f32, nu_b: qd.f32, a: qd.template()):
-    # vf: fluid volumes m / rho; gw, lw: the list's stored gradW_ij and the factor with
-    # x_ij / (r^2 + 0.01 h^2) = lw gradW_ij
+def _kernel_viscosity(n: qd.i32, x: qd.template(), v: qd.template(), vf: qd.template(), rho: qd.template(),
+                      nbr: PairIndex, off: qd.template(), fw: PairFactor, xb: qd.template(), vb: qd.template(),
+                      vol: qd.template(), nbrb: PairIndex, offb: qd.template(), fwb: PairFactor, h: qd.f32,
+                      rho0: qd.f32, nu: qd.f32, nu_b: qd.f32, a: qd.template()):
+    # vf: fluid volumes m / rho; fw, fwb: the lists' stored gradient factors, gradW_ij = fw x_ij
     c = 2.0 * (DIM + 2.0)
+    eps = LAPLACIAN_EPS * h * h
     for i in range(n):
+        xi = x[i]
         vi = v[i]
         acc = qd.Vector([0.0, 0.0, 0.0])
         for k in range(off[i][0], off[i][1]):
             j = nbr[k]
-            g = gw[k]
-            acc += vf[j] * (vi - v[j]).dot(g) * lw[k] * g
+            d = xi - x[j]
+            acc += vf[j] * (vi - v[j]).dot(d) / (d.dot(d) + eps) * (fw[k] * d)
         accb = qd.Vector([0.0, 0.0, 0.0])
         if nu_b > 0.0:
             for k in range(offb[i][0], offb[i][1]):
                 b = nbrb[k]
-                g = gwb[k]
-                accb += (rho0 * vol[b] / rho[i]) * (vi - vb[b]).dot(g) * lwb[k] * g
+                d = xi - xb[b]
+                accb += (rho0 * vol[b] / rho[i]) * (vi - vb[b]).dot(d) / (d.dot(d) + eps) * (fwb[k] * d)
         a[i] += c * (nu * acc + nu_b * accb)
 
 
@@ -50,5 +54,5 @@ class StandardViscosity:
 
     def apply(self, sim):
         f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
-        _kernel_viscosity(f.n, f["v"], f["V"], f["rho"], nb.ff.nbr, nb.ff.span, nb.ff.grad, nb.ff.lap, b["v"],
-                          b["volume"], nb.fb.nbr, nb.fb.span, nb.fb.grad, nb.fb.lap, sim.rho0, self.nu, self.nu_b, f["a"])
+        _kernel_viscosity(f.n, f["x"], f["v"], f["V"], f["rho"], nb.ff.nbr, nb.ff.span, nb.ff.fw, b["x"], b["v"],
+                          b["volume"], nb.fb.nbr, nb.fb.span, nb.fb.fw, sim.h, sim.rho0, self.nu, self.nu_b, f["a"])

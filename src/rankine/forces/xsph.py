@@ -9,12 +9,13 @@ from __future__ import annotations
 import quadrants as qd
 
 from ..kernels.cubic_spline import w
+from ..neighbors.grid import PairIndex
 
 
 @qd.kernel
 def _kernel_xsph(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), rho: qd.template(),
-                 nbr: qd.template(), off: qd.template(), xb: qd.template(), vb: qd.template(), vol: qd.template(),
-                 nbrb: qd.template(), offb: qd.template(), h: qd.f32, rho0: qd.f32, c: qd.f32, cb: qd.f32,
+                 nbr: PairIndex, off: qd.template(), xb: qd.template(), vb: qd.template(), vol: qd.template(),
+                 nbrb: PairIndex, offb: qd.template(), h: qd.f32, rho0: qd.f32, c: qd.f32, cb: qd.f32,
                  dt: qd.f32, a: qd.template()):
     for i in range(n):
         xi = x[i]

@@ -1,4 +1,4 @@
-"""Loading and placing boundary meshes (OBJ, PLY, STL through trimesh)."""
+"""Loading and placing boundary meshes (OBJ read here, PLY, STL and the rest through trimesh)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 
 from .sampling import rotation_matrix
+from .triangles import box, face_normals, load_obj
 
 
 class GeometryError(ValueError):
@@ -13,21 +14,26 @@ class GeometryError(ValueError):
 
 
 def load_mesh(path: Path, where: str):
-    import trimesh
-
     path = Path(path)
     if not path.is_file():
         raise GeometryError(f"{where}: mesh file not found: {path}")
     try:
-        m = trimesh.load(str(path), force="mesh", process=False)
+        if path.suffix.lower() == ".obj":
+            v, f = load_obj(path)
+        else:
+            import trimesh
+
+            m = trimesh.load(str(path), force="mesh", process=False)
+            if not hasattr(m, "faces"):
+                raise ValueError("no triangle mesh in the file")
+            v, f = np.asarray(m.vertices, dtype=np.float64), np.asarray(m.faces, dtype=np.int64)
     except Exception as exc:
         raise GeometryError(f"{where}: cannot read mesh {path}: {exc}") from None
-    if not hasattr(m, "faces") or len(m.faces) == 0:
+    if len(f) == 0:
         raise GeometryError(f"{where}: mesh {path} has no triangles")
-    v = np.asarray(m.vertices, dtype=np.float64)
     if not np.all(np.isfinite(v)):
         raise GeometryError(f"{where}: mesh {path} has non-finite vertex coordinates")
-    return v, np.asarray(m.faces, dtype=np.int64)
+    return v, f
 
 
 def place(vertices: np.ndarray, translation, scale, axis, angle: float) -> np.ndarray:
@@ -38,12 +44,7 @@ def place(vertices: np.ndarray, translation, scale, axis, angle: float) -> np.nd
 
 def box_mesh(lo, hi):
     """Closed axis-aligned box as (vertices, faces), outward normals."""
-    import trimesh
-
-    lo = np.asarray(lo, dtype=np.float64)
-    hi = np.asarray(hi, dtype=np.float64)
-    b = trimesh.creation.box(extents=hi - lo)
-    return np.asarray(b.vertices) + 0.5 * (lo + hi), np.asarray(b.faces)
+    return box(lo, hi)
 
 
 def offset_surface(vertices: np.ndarray, faces: np.ndarray, distance: float) -> np.ndarray:
@@ -53,13 +54,10 @@ def offset_surface(vertices: np.ndarray, faces: np.ndarray, distance: float) -> 
     normals in the least-squares sense (exact at box corners and on flat parts, about distance * n
     on smooth parts), capped at 3 |distance|. Positive distance moves along the outward normals.
     """
-    import trimesh
-
     if distance == 0:
         return np.asarray(vertices, dtype=np.float64)
-    m = trimesh.Trimesh(vertices=vertices, faces=faces, process=False)
-    fn = np.asarray(m.face_normals)
-    out = np.array(m.vertices, dtype=np.float64)
+    out = np.array(vertices, dtype=np.float64)
+    fn = face_normals(out, np.asarray(faces))
     incident = [[] for _ in range(len(out))]
     for fi, tri in enumerate(np.asarray(faces)):
         for vi in tri:

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .triangles import close_pairs, face_normals, facets, is_watertight, merge_vertices, parts
+
 
 def rotation_matrix(axis, angle: float) -> np.ndarray:
     """Rodrigues rotation about ``axis`` by ``angle`` radians."""
@@ -53,27 +55,24 @@ def sample_surface(vertices: np.ndarray, faces: np.ndarray, spacing: float, mode
     POISSON_RADIUS * spacing ('auto'); mode 'lattice' or 'poisson' samples everything one way.
     Points closer than half a spacing (shared edges between facets) are merged. When the mesh is
     made of several closed parts that overlap, samples buried inside another part are dropped.
+    Planar meshes (boxes, walls) need numpy alone (triangles.py); point-cloud-utils is imported
+    only for curved parts and for meshes of several parts.
     """
-    import trimesh
-    from scipy.spatial import cKDTree
-
-    mesh = trimesh.Trimesh(vertices=vertices, faces=faces, process=True)
-    pts, rest = _lattice_facets(mesh, spacing, mode)
+    v, f = merge_vertices(vertices, faces)
+    pts, rest = _lattice_facets(v, f, spacing, mode)
     if len(rest):
-        pts.append(_poisson(mesh.vertices, mesh.faces[rest], POISSON_RADIUS * spacing))
+        pts.append(_poisson(v, f[rest], POISSON_RADIUS * spacing))
     pts = np.concatenate(pts) if pts else np.zeros((0, 3))
     if len(pts) == 0:
         return pts
-    tree = cKDTree(pts)
-    pairs = tree.query_pairs(0.5 * spacing, output_type="ndarray")
+    a, b = close_pairs(pts, None, 0.5 * spacing)
     drop = np.zeros(len(pts), dtype=bool)
-    if len(pairs):
-        # keep the lower index of each close pair (greedy, in index order)
-        for a, b in pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]:
-            if not drop[a]:
-                drop[b] = True
+    # keep the lower index of each close pair (greedy, in index order)
+    for k in np.lexsort((b, a)):
+        if not drop[a[k]]:
+            drop[b[k]] = True
     pts = pts[~drop]
-    return _drop_buried(mesh, pts, spacing)
+    return _drop_buried(v, f, pts, spacing)
 
 
 def _poisson(vertices, faces, radius: float) -> np.ndarray:
@@ -99,15 +98,15 @@ def _poisson(vertices, faces, radius: float) -> np.ndarray:
     return np.asarray(pcu.interpolate_barycentric_coords(f, fi, bc, v)).reshape(-1, 3)
 
 
-def _drop_buried(mesh, pts: np.ndarray, spacing: float) -> np.ndarray:
+def _drop_buried(vertices, faces, pts: np.ndarray, spacing: float) -> np.ndarray:
     """Drop samples lying more than a quarter spacing inside another closed part of the mesh."""
-    parts = mesh.split(only_watertight=False)
-    closed = [p for p in parts if p.is_watertight]
-    if len(parts) < 2 or len(closed) < 1:
+    split = parts(faces)
+    closed = [g for g in split if is_watertight(faces[g])]
+    if len(split) < 2 or len(closed) < 1:
         return pts
     keep = np.ones(len(pts), dtype=bool)
-    for part in closed:
-        keep &= ~(inside_mesh(pts, part.vertices, part.faces) < -0.25 * spacing)
+    for g in closed:
+        keep &= ~(inside_mesh(pts, vertices, faces[g]) < -0.25 * spacing)
     return pts[keep]
 
 
@@ -130,25 +129,25 @@ def lattice_in_mesh(vertices: np.ndarray, faces: np.ndarray, spacing: float, inv
     return x[sd > 0] if invert else x[sd < 0]
 
 
-def _lattice_facets(mesh, spacing: float, mode: str):
+def _lattice_facets(vertices, faces, spacing: float, mode: str):
     """Lattice samples of the wide planar facets, and the faces left for Poisson sampling."""
     if mode == "poisson":
-        return [], np.arange(len(mesh.faces))
-    groups = [list(f) for f in mesh.facets]
-    grouped = np.zeros(len(mesh.faces), dtype=bool)
+        return [], np.arange(len(faces))
+    normals = face_normals(vertices, faces)
+    groups = [list(g) for g in facets(vertices, faces, normals)]
+    grouped = np.zeros(len(faces), dtype=bool)
     for g in groups:
         grouped[g] = True
     groups += [[k] for k in np.nonzero(~grouped)[0]]
     pts, rest = [], []
     for g in groups:
-        tri = mesh.triangles[g]                       # (t, 3, 3)
-        nrm = mesh.face_normals[g[0]]
+        tri = vertices[faces[g]]                      # (t, 3, 3)
+        nrm = normals[g[0]]
         # lattice axis along a boundary edge of the facet (not a diagonal between its triangles)
-        edges = np.sort(np.concatenate([mesh.faces[g][:, [0, 1]], mesh.faces[g][:, [1, 2]],
-                                        mesh.faces[g][:, [2, 0]]]), axis=1)
+        edges = np.sort(np.concatenate([faces[g][:, [0, 1]], faces[g][:, [1, 2]], faces[g][:, [2, 0]]]), axis=1)
         uniq, counts = np.unique(edges, axis=0, return_counts=True)
         a, b = uniq[np.argmax(counts == 1)] if np.any(counts == 1) else uniq[0]
-        e = mesh.vertices[b] - mesh.vertices[a]
+        e = vertices[b] - vertices[a]
         u = e / np.linalg.norm(e)
         v = np.cross(nrm, u)
         o = tri[0, 0]

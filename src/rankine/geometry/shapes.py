@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from . import triangles
 from .sampling import rotation_matrix
 
 SEGMENTS = 64           # around the circumference
@@ -64,9 +65,7 @@ def cylinder(segments: int = SEGMENTS):
 
 
 def box():
-    import trimesh
-    m = trimesh.creation.box(extents=[1.0, 1.0, 1.0])
-    return np.asarray(m.vertices), np.asarray(m.faces)
+    return triangles.box([-0.5] * 3, [0.5] * 3)
 
 
 def propeller(blades: int = 3, pitch: float = 0.5, hubRadius: float = 0.2, hubHeight: float = 0.3,

@@ -5,11 +5,13 @@ are clamped into the border cells, which keeps the search exact (clamping is mon
 particles closer than h still land in adjacent cells) and only costs speed. Each step the fluid is
 counted into cells, a prefix sum gives cell ranges, and walks over the 27 surrounding cells build
 compressed neighbour lists (fluid-fluid and fluid-boundary, strict r < h, no self pair) with the
-kernel gradient of every pair: each particle's neighbours sit in one run of the list. The
+kernel gradient factor f of every pair (gradW_ij = f x_ij): each particle's neighbours sit in one run
+of the list. The
 fluid-fluid list gives each run room for its count at the last build plus a little, so one walk
 counts and fills; the others count first, place the runs by a prefix sum and fill. Every solver
-pass then walks the lists instead of the ~200 candidates of the 27 cells, and the pressure solves
-read the stored gradients instead of recomputing them. Within a cell the particles are in index
+pass then walks the lists instead of the ~200 candidates of the 27 cells, and forms gradW_ij =
+f x_ij from the stored factor (``pair_gradient``) instead of recomputing the kernel: 8 bytes a
+pair, where the gradient vector itself would take 12 more (measured at 115K: 47 MB of pair storage). Within a cell the particles are in index
 order (not the threads' order), so runs repeat bit for bit.
 """
 from __future__ import annotations
@@ -18,13 +20,19 @@ import numpy as np
 import quadrants as qd
 
 from .. import backend
-from ..kernels.cubic_spline import LAPLACIAN_EPS, PI, grad_w_factor_inv
+from ..kernels.cubic_spline import PI, grad_w_factor_inv
 from ..kernels.reduce import ExclusiveScan
 from ..particles.container import kernel_copy, kernel_gather
 
 vec3 = qd.types.vector(3, qd.f32)
 ivec3 = qd.types.vector(3, qd.i32)
 ivec2 = qd.types.vector(2, qd.i32)
+# The pair storage (neighbour indices, gradient factors) is ndarrays, not fields: a kernel compiles
+# once for ndarrays of any size, where every new field would compile its own instance of every kernel
+# that reads the lists (the fluid-boundary list grows 3 times in the first 200 steps of the 115K dam
+# break), and an outgrown ndarray is freed, where a field lives as long as the process.
+PairIndex = qd.types.ndarray(dtype=qd.i32, ndim=1)
+PairFactor = qd.types.ndarray(dtype=qd.f32, ndim=1)
 
 
 @qd.func
@@ -43,6 +51,13 @@ def column(gx, gy, c, dims, cstart):
     z0 = qd.max(c[2] - 1, 0)
     z1 = qd.min(c[2] + 1, dims[2] - 1)
     return ivec2(cstart[base + z0], cstart[base + z1 + 1])
+
+
+@qd.func
+def pair_gradient(xi, y, nbr: qd.template(), fw: qd.template(), k):
+    """gradW(x_i - y_j) of the list's k-th pair, j = nbr[k], for particle i at xi among the positions y
+    the list was built from: the stored factor times x_i - y_j, the same bits as the walk's."""
+    return fw[k] * (xi - y[nbr[k]])
 
 
 @qd.func
@@ -91,19 +106,17 @@ def _kernel_gather_sorted(n: qd.i32, x: qd.template(), order: qd.template(), xs:
 @qd.kernel
 def _kernel_walk(n: qd.i32, x: qd.template(), ys: qd.template(), same: qd.i32, h: qd.f32,
                  lo: vec3, inv_cell: qd.f32, dims: ivec3, cstart: qd.template(), order: qd.template(),
-                 cnt: qd.template(), start: qd.template(), span: qd.template(), nbr: qd.template(),
-                 grad: qd.template(), lap: qd.template(), tail: qd.template(), mode: qd.template()) -> ivec2:
+                 cnt: qd.template(), start: qd.template(), span: qd.template(), nbr: PairIndex,
+                 fw: PairFactor, tail: qd.template(), mode: qd.template()) -> ivec2:
     """Walk the 27 cells around each x[i] over the grid's particles (ys: their positions in cell
     order; same = 1: the grid holds x itself, skip self). mode 0: cnt[i] = the number of neighbours
     (r < h), branch-free (self is counted and taken off). mode 1: write the neighbours of i into its
     room start[i] .. start[i + 1], as many as fit, cnt[i] = how many there are (all of them), span[i] =
-    the part written, with gradW(x_i - y_j) = f x_ij and lap = 1 / (f (r^2 + eps h^2)), so that the
-    Laplacians' x_ij / (r^2 + eps h^2) is lap gradW_ij (0 where gradW vanishes). mode 2: the same
+    the part written, with fw = f, gradW(x_i - y_j) = f x_ij. mode 2: the same
     for only the particles whose room was short in the mode-1 walk before (cnt[i] longer than span[i]),
     each into a run of exactly cnt[i] entries taken from tail[0] on (the free end of the storage).
     Returns (the largest count, the number of particles whose room was short)."""
     h2 = h * h
-    eps = LAPLACIAN_EPS * h2
     inv_h = 1.0 / h
     gl = 48.0 / (PI * h2 * h2)          # the gradient's constant 48 / (pi h^3), over h
     most = 0
@@ -136,11 +149,7 @@ def _kernel_walk(n: qd.i32, x: qd.template(), ys: qd.template(), same: qd.i32, h
                         if same == 0 or j != i:
                             if k < room:
                                 nbr[k] = j
-                                fw = grad_w_factor_inv(r2, inv_h, gl)
-                                grad[k] = fw * d
-                                lap[k] = 0.0
-                                if fw != 0.0:
-                                    lap[k] = 1.0 / (fw * (r2 + eps))
+                                fw[k] = grad_w_factor_inv(r2, inv_h, gl)
                             k += 1
         if qd.static(mode == 0):
             k -= same
@@ -208,10 +217,10 @@ class UniformGrid:
 class NeighborList:
     """Compressed neighbour list of the first n particles of x among the particles of a grid.
 
-    The neighbours of particle i are nbr[span[i][0] .. span[i][1]), and grad[k] = gradW(x_i - y_nbr[k])
-    and lap[k] (x_ij / (r^2 + 0.01 h^2) = lap[k] grad[k], for the Laplacians) are stored with them at
-    the positions the list was built from, which every pass of a step reuses (positions do not change
-    between the neighbour search and the advection). Each particle's run has room for its count at
+    The neighbours of particle i are nbr[span[i][0] .. span[i][1]), and fw[k], the factor with
+    gradW(x_i - y_nbr[k]) = fw[k] (x_i - y_nbr[k]) at the positions the list was built from, is stored
+    with them; every pass of a step reuses it (positions do not change between the neighbour search
+    and the advection) through ``pair_gradient``. Each particle's run has room for its count at
     the last build plus ``slack`` entries (fluid-fluid counts change little from one step to the
     next), so one walk over the 27 cells both counts and fills. The few particles whose room was
     short (measured in the 115K dam break: 2-10 a step, counts up by 5-6, in 87 % of the steps) are
@@ -220,9 +229,8 @@ class NeighborList:
     the counts with their particles when the particles are reordered). A run lists its neighbours
     in the same order either way, wherever it sits. With ``slack`` None every build counts first (a
     walk without writes), then fills: for lists whose counts jump, like the fluid-boundary list (a
-    particle reaching a wall). The pair storage (20 bytes a pair) grows by a quarter when a build
-    needs more; the outgrown storage stays allocated until the list is collected (quadrants frees
-    a field only with its whole field tree, and destroying a tree drops every compiled kernel).
+    particle reaching a wall). The pair storage (8 bytes a pair, ndarrays) grows by a quarter when a build
+    needs more, and the outgrown storage is freed.
     """
 
     def __init__(self, capacity: int, slack: int | None = 4):
@@ -246,9 +254,9 @@ class NeighborList:
 
     def _alloc_pairs(self, pairs: int):
         self.pair_capacity = max(int(pairs), 1)
-        self.nbr = backend.field(qd.i32, self.pair_capacity, self)
-        self.grad = backend.field(qd.f32, self.pair_capacity, self, 3)
-        self.lap = backend.field(qd.f32, self.pair_capacity, self)
+        self.nbr = self.fw = None                      # the outgrown storage goes before the new comes
+        self.nbr = qd.ndarray(qd.i32, shape=self.pair_capacity)
+        self.fw = qd.ndarray(qd.f32, shape=self.pair_capacity)
 
     def _fit(self, total: int):
         if total > self.pair_capacity:
@@ -262,7 +270,7 @@ class NeighborList:
 
         def walk(mode: int) -> tuple[int, int]:
             r = _kernel_walk(n, x, grid.sorted_x, int(same), grid.h, lo, inv, dims, grid.start, grid.order,
-                             self.cnt, self.start, self.span, self.nbr, self.grad, self.lap, self.tail, mode)
+                             self.cnt, self.start, self.span, self.nbr, self.fw, self.tail, mode)
             return int(r[0]), int(r[1])
 
         short = 1
@@ -299,7 +307,7 @@ class NeighborList:
         self.max_count = self.known = 0
 
     def numpy_slots(self, n: int):
-        """(i, k): every listed pair's particle and its slot in nbr / grad / lap, for tests."""
+        """(i, k): every listed pair's particle and its slot in nbr / fw, for tests."""
         span = self.span.to_numpy()[:n].astype(np.int64).reshape(n, 2)
         length = span[:, 1] - span[:, 0]
         i = np.repeat(np.arange(n), length)

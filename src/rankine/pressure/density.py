@@ -3,7 +3,7 @@
 * density summation   rho_i = sum_j m_j W_ij (self term included) + sum_b rho0 V_b W_ib   [AIA+12 eq. 6],
   and the particle volume V_i = m_i / rho_i that the later passes of the step read;
 * its rate of change  D rho_i/Dt = sum_j m_j (v_i - v_j).gradW_ij + sum_b rho0 V_b (v_i - v_b).gradW_ib;
-The gradient passes read the gradients the neighbour lists stored at this step's positions.
+The gradient passes form gradW from the factors the neighbour lists stored at this step's positions.
 * the symmetric pressure acceleration on kappa = p / rho^2,
   a_i = -sum_j m_j (kappa_i + kappa_j) gradW_ij - sum_b rho0 V_b kappa_i gradW_ib
   (boundary samples mirror kappa_i, counted once [AIA+12]), applied as v_i += dt a_i.
@@ -12,12 +12,13 @@ from __future__ import annotations
 
 import quadrants as qd
 
-from ..kernels.cubic_spline import grad_w, w
+from ..kernels.cubic_spline import w
+from ..neighbors.grid import PairFactor, PairIndex
 
 
 @qd.kernel
-def _kernel_density(n: qd.i32, x: qd.template(), m: qd.template(), nbr: qd.template(), off: qd.template(),
-                    xb: qd.template(), vol: qd.template(), nbrb: qd.template(), offb: qd.template(),
+def _kernel_density(n: qd.i32, x: qd.template(), m: qd.template(), nbr: PairIndex, off: qd.template(),
+                    xb: qd.template(), vol: qd.template(), nbrb: PairIndex, offb: qd.template(),
                     h: qd.f32, rho0: qd.f32, rho: qd.template(), vol_f: qd.template()):
     for i in range(n):
         xi = x[i]
@@ -39,37 +40,42 @@ def compute_density(sim):
 
 
 @qd.func
-def velocity_divergence(i, v, m, nbr, off, g, vb, vol, nbrb, offb, gb, rho0: qd.f32):
+def velocity_divergence(i, x, v, m, nbr: qd.template(), off, fw: qd.template(), xb, vb, vol, nbrb: qd.template(), offb,
+                        fwb: qd.template(), rho0: qd.f32):
     """D rho_i / Dt = sum_j m_j (v_i - v_j) . gradW_ij + sum_b rho0 V_b (v_i - v_b) . gradW_ib
-    (g, gb: the lists' stored gradients)"""
+    (fw, fwb: the lists' stored gradient factors)"""
+    xi = x[i]
     vi = v[i]
     s = 0.0
+    # the scalar factors are multiplied first: gradW_ij = fw x_ij costs no vector product here
     for k in range(off[i][0], off[i][1]):
         j = nbr[k]
-        s += m[j] * (vi - v[j]).dot(g[k])
+        s += m[j] * fw[k] * (vi - v[j]).dot(xi - x[j])
     for k in range(offb[i][0], offb[i][1]):
         b = nbrb[k]
-        s += rho0 * vol[b] * (vi - vb[b]).dot(gb[k])
+        s += rho0 * vol[b] * fwb[k] * (vi - vb[b]).dot(xi - xb[b])
     return s
 
 
 @qd.kernel
-def _kernel_pressure_velocity(n: qd.i32, v: qd.template(), m: qd.template(), nbr: qd.template(), off: qd.template(),
-                              g: qd.template(), vol: qd.template(), nbrb: qd.template(), offb: qd.template(),
-                              gb: qd.template(), rho0: qd.f32, dt: qd.f32, kappa: qd.template(), total: qd.template(),
+def _kernel_pressure_velocity(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), nbr: PairIndex,
+                              off: qd.template(), fw: PairFactor, xb: qd.template(), vol: qd.template(),
+                              nbrb: PairIndex, offb: qd.template(), fwb: PairFactor, rho0: qd.f32, dt: qd.f32, kappa: qd.template(), total: qd.template(),
                               accumulate: qd.i32):
     # v_i -= dt (sum_j m_j (k_i + k_j) gradW_ij + sum_b rho0 V_b k_i gradW_ib)   ([BK17] eqs. 10-11);
     # with accumulate, also total_i += k_i (DFSPH's sum over the step, in the same pass)
     for i in range(n):
+        xi = x[i]
         ki = kappa[i]
         if accumulate:
             total[i] += ki
         acc = qd.Vector([0.0, 0.0, 0.0])
         for k in range(off[i][0], off[i][1]):
             j = nbr[k]
-            acc += m[j] * (ki + kappa[j]) * g[k]
+            acc += (m[j] * (ki + kappa[j]) * fw[k]) * (xi - x[j])
         for k in range(offb[i][0], offb[i][1]):
-            acc += rho0 * vol[nbrb[k]] * ki * gb[k]
+            b = nbrb[k]
+            acc += (rho0 * vol[b] * ki * fwb[k]) * (xi - xb[b])
         v[i] -= dt * acc
 
 
@@ -77,6 +83,6 @@ def apply_pressure(sim, kappa, total=None):
     """v += dt a_p(kappa) for the field ``kappa`` = p / rho^2 (in the fluid set); with ``total``, also
     total += kappa."""
     f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
-    _kernel_pressure_velocity(f.n, f["v"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.grad, b["volume"], nb.fb.nbr,
-                              nb.fb.span, nb.fb.grad, sim.rho0, sim.dt, kappa, kappa if total is None else total,
+    _kernel_pressure_velocity(f.n, f["x"], f["v"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.fw, b["x"], b["volume"],
+                              nb.fb.nbr, nb.fb.span, nb.fb.fw, sim.rho0, sim.dt, kappa, kappa if total is None else total,
                               int(total is not None))

@@ -31,6 +31,7 @@ import quadrants as qd
 from ..kernels.reduce import fixed, from_fixed
 from ..particles.container import FieldSpec
 from ..registry import register
+from ..neighbors.grid import PairFactor, PairIndex, pair_gradient
 from .density import apply_pressure, velocity_divergence
 from .solver import PressureSolver
 
@@ -39,19 +40,20 @@ WARM_START = 0.5                # [DF] warm start with half of the previous step
 
 
 @qd.kernel
-def _kernel_factor(n: qd.i32, m: qd.template(), nbr: qd.template(), off: qd.template(), gw: qd.template(),
-                   vol: qd.template(), nbrb: qd.template(), offb: qd.template(), gwb: qd.template(),
-                   rho0: qd.f32, alpha: qd.template()):
+def _kernel_factor(n: qd.i32, x: qd.template(), m: qd.template(), nbr: PairIndex, off: qd.template(),
+                   fw: PairFactor, xb: qd.template(), vol: qd.template(), nbrb: PairIndex, offb: qd.template(),
+                   fwb: PairFactor, rho0: qd.f32, alpha: qd.template()):
     # [BK17] eq. 9: alpha_i (mass form, rho_i folded into kappa = p / rho^2)
     for i in range(n):
+        xi = x[i]
         g = qd.Vector([0.0, 0.0, 0.0])
         s2 = 0.0
         for k in range(off[i][0], off[i][1]):
-            gj = m[nbr[k]] * gw[k]
+            gj = m[nbr[k]] * pair_gradient(xi, x, nbr, fw, k)
             g += gj
             s2 += gj.dot(gj)
         for k in range(offb[i][0], offb[i][1]):
-            g += rho0 * vol[nbrb[k]] * gwb[k]
+            g += rho0 * vol[nbrb[k]] * pair_gradient(xi, xb, nbrb, fwb, k)
         den = g.dot(g) + s2
         a = 0.0
         if den > 1.0e-12:
@@ -60,9 +62,9 @@ def _kernel_factor(n: qd.i32, m: qd.template(), nbr: qd.template(), off: qd.temp
 
 
 @qd.kernel
-def _kernel_kappa(n: qd.i32, v: qd.template(), m: qd.template(), nbr: qd.template(), off: qd.template(),
-                  gw: qd.template(), vb: qd.template(), vol: qd.template(), nbrb: qd.template(), offb: qd.template(),
-                  gwb: qd.template(), rho0: qd.f32, dt: qd.f32, rho: qd.template(), alpha: qd.template(),
+def _kernel_kappa(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), nbr: PairIndex,
+                  off: qd.template(), fw: PairFactor, xb: qd.template(), vb: qd.template(), vol: qd.template(),
+                  nbrb: PairIndex, offb: qd.template(), fwb: PairFactor, rho0: qd.f32, dt: qd.f32, rho: qd.template(), alpha: qd.template(),
                   kappa: qd.template(), divergence: qd.i32, min_nbrs: qd.i32) -> qd.types.vector(2, qd.i64):
     # e_i: the density error the current velocities make in one step, in kg/m^3
     #   density solve    [BK15] Alg. 3: e_i = max(rho_i + dt D rho_i/Dt - rho0, 0)
@@ -72,7 +74,7 @@ def _kernel_kappa(n: qd.i32, v: qd.template(), m: qd.template(), nbr: qd.templat
     err = qd.i64(0)
     worst = qd.i64(0)
     for i in range(n):
-        d = velocity_divergence(i, v, m, nbr, off, gw, vb, vol, nbrb, offb, gwb, rho0)
+        d = velocity_divergence(i, x, v, m, nbr, off, fw, xb, vb, vol, nbrb, offb, fwb, rho0)
         e = 0.0
         if divergence:
             if off[i][1] - off[i][0] + offb[i][1] - offb[i][0] >= min_nbrs:
@@ -125,8 +127,8 @@ class DFSPH(PressureSolver):
         self._apply(sim, total)
         it = 0
         while True:
-            s = _kernel_kappa(n, f["v"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.grad, b["v"], b["volume"], nb.fb.nbr,
-                              nb.fb.span, nb.fb.grad, sim.rho0, dt, f["rho"], f["alpha"], f["kappa"], int(divergence),
+            s = _kernel_kappa(n, f["x"], f["v"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.fw, b["x"], b["v"], b["volume"],
+                              nb.fb.nbr, nb.fb.span, nb.fb.fw, sim.rho0, dt, f["rho"], f["alpha"], f["kappa"], int(divergence),
                               MIN_NEIGHBORS_DIVERGENCE)
             avg, worst = from_fixed(s[0]) / n, from_fixed(s[1])
             self._apply(sim, total)
@@ -139,8 +141,8 @@ class DFSPH(PressureSolver):
 
     def pre_forces(self, sim):
         f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
-        _kernel_factor(f.n, f["m"], nb.ff.nbr, nb.ff.span, nb.ff.grad, b["volume"], nb.fb.nbr, nb.fb.span,
-                       nb.fb.grad, sim.rho0, f["alpha"])
+        _kernel_factor(f.n, f["x"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.fw, b["x"], b["volume"], nb.fb.nbr,
+                       nb.fb.span, nb.fb.fw, sim.rho0, f["alpha"])
         self.stats["divergence_iterations"] = 0
         self.stats["divergence_error"] = 0.0
         if not self.p.enableDivergenceSolver or f.n == 0:

@@ -39,6 +39,7 @@ import quadrants as qd
 from ..kernels.reduce import fixed, from_fixed
 from ..particles.container import FieldSpec
 from ..registry import register
+from ..neighbors.grid import PairFactor, PairIndex, pair_gradient
 from .density import apply_pressure, velocity_divergence
 from .solver import PressureSolver
 
@@ -48,48 +49,50 @@ EPS_AII = 1.0e-9     # a particle without neighbours has a_ii = 0 and no pressur
 
 
 @qd.kernel
-def _kernel_predict_advection(n: qd.i32, v: qd.template(), m: qd.template(), nbr: qd.template(), off: qd.template(),
-                              gw: qd.template(), vb: qd.template(), vol: qd.template(), nbrb: qd.template(),
-                              offb: qd.template(), gwb: qd.template(), rho0: qd.f32, dt: qd.f32,
+def _kernel_predict_advection(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), nbr: PairIndex,
+                              off: qd.template(), fw: PairFactor, xb: qd.template(), vb: qd.template(),
+                              vol: qd.template(), nbrb: PairIndex, offb: qd.template(), fwb: PairFactor, rho0: qd.f32, dt: qd.f32,
                               rho: qd.template(), dii: qd.template(), aii: qd.template(), rho_adv: qd.template(),
                               p: qd.template(), warm: qd.f32):
     dt2 = dt * dt
     for i in range(n):
+        xi = x[i]
         inv2 = 1.0 / (rho[i] * rho[i])
         d = qd.Vector([0.0, 0.0, 0.0])
         for k in range(off[i][0], off[i][1]):
-            d -= dt2 * m[nbr[k]] * inv2 * gw[k]
+            d -= dt2 * m[nbr[k]] * inv2 * pair_gradient(xi, x, nbr, fw, k)
         for k in range(offb[i][0], offb[i][1]):
-            d -= dt2 * rho0 * vol[nbrb[k]] * inv2 * gwb[k]
+            d -= dt2 * rho0 * vol[nbrb[k]] * inv2 * pair_gradient(xi, xb, nbrb, fwb, k)
         a = 0.0
         for k in range(off[i][0], off[i][1]):
-            g = gw[k]
+            g = pair_gradient(xi, x, nbr, fw, k)
             dji = dt2 * m[i] * inv2 * g                     # -dt^2 m_i/rho_i^2 gradW_ji
             a += m[nbr[k]] * (d - dji).dot(g)
         for k in range(offb[i][0], offb[i][1]):
-            a += rho0 * vol[nbrb[k]] * d.dot(gwb[k])
+            a += rho0 * vol[nbrb[k]] * d.dot(pair_gradient(xi, xb, nbrb, fwb, k))
         dii[i] = d
         aii[i] = a
-        rho_adv[i] = rho[i] + dt * velocity_divergence(i, v, m, nbr, off, gw, vb, vol, nbrb, offb, gwb, rho0)
+        rho_adv[i] = rho[i] + dt * velocity_divergence(i, x, v, m, nbr, off, fw, xb, vb, vol, nbrb, offb, fwb, rho0)
         p[i] = warm * p[i]
 
 
 @qd.kernel
-def _kernel_dij_p(n: qd.i32, m: qd.template(), nbr: qd.template(), off: qd.template(), gw: qd.template(),
-                  dt: qd.f32, rho: qd.template(), p: qd.template(), dij_p: qd.template()):
+def _kernel_dij_p(n: qd.i32, x: qd.template(), m: qd.template(), nbr: PairIndex, off: qd.template(),
+                  fw: PairFactor, dt: qd.f32, rho: qd.template(), p: qd.template(), dij_p: qd.template()):
     dt2 = dt * dt
     for i in range(n):
+        xi = x[i]
         s = qd.Vector([0.0, 0.0, 0.0])
         for k in range(off[i][0], off[i][1]):
             j = nbr[k]
-            s -= dt2 * m[j] * p[j] / (rho[j] * rho[j]) * gw[k]
+            s -= dt2 * m[j] * p[j] / (rho[j] * rho[j]) * pair_gradient(xi, x, nbr, fw, k)
         dij_p[i] = s
 
 
 @qd.kernel
-def _kernel_jacobi(n: qd.i32, m: qd.template(), nbr: qd.template(), off: qd.template(), gw: qd.template(),
-                   vol: qd.template(), nbrb: qd.template(), offb: qd.template(), gwb: qd.template(),
-                   rho0: qd.f32, dt: qd.f32, rho: qd.template(), dii: qd.template(), aii: qd.template(),
+def _kernel_jacobi(n: qd.i32, x: qd.template(), m: qd.template(), nbr: PairIndex, off: qd.template(),
+                   fw: PairFactor, xb: qd.template(), vol: qd.template(), nbrb: PairIndex, offb: qd.template(),
+                   fwb: PairFactor, rho0: qd.f32, dt: qd.f32, rho: qd.template(), dii: qd.template(), aii: qd.template(),
                    rho_adv: qd.template(), dij_p: qd.template(), p: qd.template(), p_next: qd.template(),
                    omega: qd.f32) -> qd.types.vector(2, qd.i64):
     # returns (sum e_i, max e_i) of the residuals in fixed point (kernels/reduce.py)
@@ -97,17 +100,18 @@ def _kernel_jacobi(n: qd.i32, m: qd.template(), nbr: qd.template(), off: qd.temp
     err = qd.i64(0)
     worst = qd.i64(0)
     for i in range(n):
+        xi = x[i]
         pi = p[i]
         ci = dij_p[i]
         inv2 = 1.0 / (rho[i] * rho[i])
         s = 0.0
         for k in range(off[i][0], off[i][1]):
             j = nbr[k]
-            g = gw[k]
+            g = pair_gradient(xi, x, nbr, fw, k)
             dji = dt2 * m[i] * inv2 * g
             s += m[j] * (ci - dii[j] * p[j] - (dij_p[j] - dji * pi)).dot(g)
         for k in range(offb[i][0], offb[i][1]):
-            s += rho0 * vol[nbrb[k]] * ci.dot(gwb[k])
+            s += rho0 * vol[nbrb[k]] * ci.dot(pair_gradient(xi, xb, nbrb, fwb, k))
         a = aii[i]
         e = qd.max(rho_adv[i] + a * pi + s - rho0, 0.0)      # residual of the current iterate
         pn = 0.0
@@ -154,16 +158,16 @@ class IISPH(PressureSolver):
             return
         p, p_next = f["iisph_p"], f["iisph_p_next"]     # swapped after every iteration
         ff, fb = nb.ff, nb.fb
-        _kernel_predict_advection(n, f["v"], f["m"], ff.nbr, ff.span, ff.grad, b["v"], b["volume"], fb.nbr, fb.span,
-                                  fb.grad, sim.rho0, dt, f["rho"], f["iisph_dii"], f["iisph_aii"], f["iisph_rho_adv"],
+        _kernel_predict_advection(n, f["x"], f["v"], f["m"], ff.nbr, ff.span, ff.fw, b["x"], b["v"], b["volume"],
+                                  fb.nbr, fb.span, fb.fw, sim.rho0, dt, f["rho"], f["iisph_dii"], f["iisph_aii"], f["iisph_rho_adv"],
                                   p, WARM_START)
         eta = self.p.maxError / 100.0 * sim.rho0
         it = 0
         avg = worst = 0.0
         while True:
-            _kernel_dij_p(n, f["m"], ff.nbr, ff.span, ff.grad, dt, f["rho"], p, f["iisph_dij_p"])
-            s = _kernel_jacobi(n, f["m"], ff.nbr, ff.span, ff.grad, b["volume"], fb.nbr, fb.span, fb.grad,
-                               sim.rho0, dt, f["rho"], f["iisph_dii"], f["iisph_aii"], f["iisph_rho_adv"],
+            _kernel_dij_p(n, f["x"], f["m"], ff.nbr, ff.span, ff.fw, dt, f["rho"], p, f["iisph_dij_p"])
+            s = _kernel_jacobi(n, f["x"], f["m"], ff.nbr, ff.span, ff.fw, b["x"], b["volume"], fb.nbr, fb.span,
+                               fb.fw, sim.rho0, dt, f["rho"], f["iisph_dii"], f["iisph_aii"], f["iisph_rho_adv"],
                                f["iisph_dij_p"], p, p_next, OMEGA)
             avg, worst = from_fixed(s[0]) / n, from_fixed(s[1])      # of p, the iterate before this update
             p, p_next = p_next, p

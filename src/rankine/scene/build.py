@@ -10,6 +10,7 @@ from ..forces.xsph import XSPH
 from ..geometry import shapes
 from ..geometry.mesh import GeometryError, load_mesh, offset_surface, place
 from ..geometry.sampling import inside_mesh, lattice_box, lattice_in_mesh, rotation_matrix, sample_surface
+from ..geometry.triangles import close_pairs, is_watertight, merge_vertices
 from .. import pressure  # noqa: F401  (registers the pressure solvers)
 from .load import LoadedScene, SceneError, load_scene
 
@@ -116,8 +117,7 @@ def fluid_particles(loaded: LoadedScene, r: float, budget: MemoryBudget | None =
 
 
 def _watertight(v, f) -> bool:
-    import trimesh
-    return bool(trimesh.Trimesh(vertices=v, faces=f, process=True).is_watertight)
+    return is_watertight(merge_vertices(v, f)[1])
 
 
 def body_mesh(loaded: LoadedScene, i: int, rb):
@@ -168,13 +168,12 @@ def boundary_geometry(loaded: LoadedScene, r: float, budget: MemoryBudget | None
 def remove_fluid_in_bodies(loaded: LoadedScene, x, v, bx, meshes, r: float):
     """Drop fluid inside a closed obstacle or closer than FLUID_CLEARANCE_RADII r to a boundary
     sample (walls hold fluid 2.2 r from their samples, so fluid filling a container is kept)."""
-    from scipy.spatial import cKDTree
-
     keep = np.ones(len(x), dtype=bool)
     clearance = FLUID_CLEARANCE_RADII * r
     if len(bx):
-        d, _ = cKDTree(bx).query(x, distance_upper_bound=clearance)
-        keep &= ~(d < clearance)
+        i, j = close_pairs(x, bx, clearance)
+        near = np.einsum("ij,ij->i", x[i] - bx[j], x[i] - bx[j]) < clearance * clearance
+        keep[i[near]] = False
     for i, rb in enumerate(loaded.scene.RigidBodies):
         vm, fm = meshes[i]
         if rb.isWall or rb.mapInvert or not _watertight(vm, fm):

@@ -21,13 +21,14 @@ from __future__ import annotations
 import quadrants as qd
 
 from ..kernels.cubic_spline import grad_w, w
+from ..neighbors.grid import PairIndex
 from ..particles.container import FieldSpec
 from .vorticity import AccelerationWork, work_terms
 
 
 @qd.kernel
 def _kernel_micropolar(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), rho: qd.template(),
-                       nbr: qd.template(), off: qd.template(), h: qd.f32, dt: qd.f32, nu_t: qd.f32, zeta: qd.f32,
+                       nbr: PairIndex, off: qd.template(), h: qd.f32, dt: qd.f32, nu_t: qd.f32, zeta: qd.f32,
                        inv_theta: qd.f32, omega: qd.template(), a: qd.template(), alpha: qd.template(),
                        curl_v: qd.template()) -> qd.types.vector(2, qd.f64):
     work = qd.Vector([qd.f64(0.0), qd.f64(0.0)])

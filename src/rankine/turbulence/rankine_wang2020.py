@@ -45,6 +45,8 @@ import math
 
 import quadrants as qd
 
+from ..neighbors.grid import PairIndex
+
 from .vorticity import CUTOFF_BAND, VorticityRestoring
 
 ALPHA_OSEEN = 1.25643
@@ -73,7 +75,7 @@ def gain_bound(rc: float, spacing: float) -> float:
 
 
 @qd.kernel
-def _kernel_induced_velocity(n: qd.i32, x: qd.template(), nbr: qd.template(), off: qd.template(), h: qd.f32,
+def _kernel_induced_velocity(n: qd.i32, x: qd.template(), nbr: PairIndex, off: qd.template(), h: qd.f32,
                              rc: qd.f32, core: qd.i32, dw: qd.template(), du: qd.template(), v: qd.template(),
                              m: qd.template()) -> qd.f64:
     # R3 and R4 in one pass (delta_u reads positions and delta_omega only, so v can change here);

@@ -1,7 +1,7 @@
 """SPH vorticity operators shared by the turbulence models (../shared/ALGORITHM.md sections 1 and 3).
 
 All sums run over fluid neighbours of the same phase with 0 < r < h (the fluid-fluid list, with
-the kernel gradients it stored at this step's positions); boundary particles take no part. x_ij = x_i - x_j, gradW_ij = grad_i W(x_ij), V_j = m_j / rho_j.
+the kernel gradient factors it stored at this step's positions); boundary particles take no part. x_ij = x_i - x_j, gradW_ij = grad_i W(x_ij), V_j = m_j / rho_j.
 
 * curl (paper eq. 1):            omega_i = sum_j V_j (v_i - v_j) x gradW_ij   (+2 Omega for v = Omega x x)
 * dissipated vorticity (R1):     delta_omega_i = omega_ideal_i - omega_act_i, with the ideal vorticity
@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import quadrants as qd
 
+from ..kernels.cubic_spline import LAPLACIAN_EPS
+from ..neighbors.grid import PairFactor, PairIndex, pair_gradient
 from ..particles.container import FieldSpec
 
 DIM = 3
@@ -29,46 +31,49 @@ CUTOFF_BAND = 1.0e-4
 
 
 @qd.func
-def curl(i, v, vol, nbr, off, gw):
-    # vol: the particle volumes m / rho; gw: the list's stored gradients gradW_ij
+def curl(i, x, v, vol, nbr: qd.template(), off, fw: qd.template()):
+    # vol: the particle volumes m / rho; fw: the list's stored gradient factors
+    xi = x[i]
     vi = v[i]
     w = qd.Vector([0.0, 0.0, 0.0])
     for k in range(off[i][0], off[i][1]):
         j = nbr[k]
-        w += vol[j] * (vi - v[j]).cross(gw[k])
+        w += vol[j] * (vi - v[j]).cross(pair_gradient(xi, x, nbr, fw, k))
     return w
 
 
 @qd.kernel
-def _kernel_curl(n: qd.i32, v: qd.template(), vol: qd.template(), nbr: qd.template(), off: qd.template(),
-                 gw: qd.template(), out: qd.template()):
+def _kernel_curl(n: qd.i32, x: qd.template(), v: qd.template(), vol: qd.template(), nbr: PairIndex,
+                 off: qd.template(), fw: PairFactor, out: qd.template()):
     for i in range(n):
-        out[i] = curl(i, v, vol, nbr, off, gw)
+        out[i] = curl(i, x, v, vol, nbr, off, fw)
 
 
 @qd.kernel
-def _kernel_curl_fresh(n: qd.i32, v: qd.template(), vol: qd.template(), nbr: qd.template(), off: qd.template(),
-                       gw: qd.template(), out: qd.template(), fresh: qd.template()):
+def _kernel_curl_fresh(n: qd.i32, x: qd.template(), v: qd.template(), vol: qd.template(), nbr: PairIndex,
+                       off: qd.template(), fw: PairFactor, out: qd.template(), fresh: qd.template()):
     # ALGORITHM.md section 2: omega_prev of a new particle (initial or emitted) is the curl of its velocity
     for i in range(n):
         if fresh[i] != 0:
-            out[i] = curl(i, v, vol, nbr, off, gw)
+            out[i] = curl(i, x, v, vol, nbr, off, fw)
             fresh[i] = 0
 
 
 def compute_curl(sim, velocity: str, out: str):
     """out = SPH curl of the fluid field ``velocity`` (eq. 1)."""
     f, nb = sim.fluid, sim.neighbors
-    _kernel_curl(f.n, f[velocity], f["V"], nb.ff.nbr, nb.ff.span, nb.ff.grad, f[out])
+    _kernel_curl(f.n, f["x"], f[velocity], f["V"], nb.ff.nbr, nb.ff.span, nb.ff.fw, f[out])
 
 
 @qd.kernel
-def _kernel_dissipated(n: qd.i32, v: qd.template(), vol: qd.template(), nbr: qd.template(), off: qd.template(),
-                       gw: qd.template(), lw: qd.template(), dt: qd.f32, nu: qd.f32, eq2: qd.i32,
+def _kernel_dissipated(n: qd.i32, x: qd.template(), v: qd.template(), vol: qd.template(), nbr: PairIndex,
+                       off: qd.template(), fw: PairFactor, h: qd.f32, dt: qd.f32, nu: qd.f32, eq2: qd.i32,
                        w_prev: qd.template(), dw: qd.template()):
-    # gw, lw: the list's stored gradW_ij and the factor with x_ij / (r^2 + 0.01 h^2) = lw gradW_ij
+    # fw: the list's stored gradient factors, gradW_ij = fw x_ij
     c = 2.0 * (DIM + 2.0)
+    eps = LAPLACIAN_EPS * h * h
     for i in range(n):
+        xi = x[i]
         vi = v[i]
         wi = w_prev[i]
         act = qd.Vector([0.0, 0.0, 0.0])
@@ -76,12 +81,13 @@ def _kernel_dissipated(n: qd.i32, v: qd.template(), vol: qd.template(), nbr: qd.
         lap = qd.Vector([0.0, 0.0, 0.0])
         for k in range(off[i][0], off[i][1]):
             j = nbr[k]
-            g = gw[k]
+            d = xi - x[j]
+            g = fw[k] * d
             vj = vol[j]
             act += vj * (vi - v[j]).cross(g)
             # (v_j - v_i) (x) g applied to w_i is (v_j - v_i) (g . w_i)
             stretch += vj * (v[j] - vi) * g.dot(wi)
-            lap += vj * (wi - w_prev[j]).dot(g) * lw[k] * g
+            lap += vj * (wi - w_prev[j]).dot(d) / (d.dot(d) + eps) * g
         ideal = wi
         if eq2:
             ideal = wi + dt * (stretch + nu * c * lap)
@@ -91,7 +97,7 @@ def _kernel_dissipated(n: qd.i32, v: qd.template(), vol: qd.template(), nbr: qd.
 def dissipated_vorticity(sim, dt: float, nu: float, eq2: bool, w_prev: str = "omega_prev", out: str = "delta_omega"):
     """R1: out = omega_ideal - curl(v) from the stored vorticity ``w_prev``."""
     f, nb = sim.fluid, sim.neighbors
-    _kernel_dissipated(f.n, f["v"], f["V"], nb.ff.nbr, nb.ff.span, nb.ff.grad, nb.ff.lap, dt, nu, int(eq2),
+    _kernel_dissipated(f.n, f["x"], f["v"], f["V"], nb.ff.nbr, nb.ff.span, nb.ff.fw, sim.h, dt, nu, int(eq2),
                        f[w_prev], f[out])
 
 
@@ -183,7 +189,7 @@ class VorticityRestoring:
     def start_fresh(self, sim):
         """omega_prev = curl of the current velocity for the particles flagged fresh."""
         f, nb = sim.fluid, sim.neighbors
-        _kernel_curl_fresh(f.n, f["v"], f["V"], nb.ff.nbr, nb.ff.span, nb.ff.grad, f["omega_prev"],
+        _kernel_curl_fresh(f.n, f["x"], f["v"], f["V"], nb.ff.nbr, nb.ff.span, nb.ff.fw, f["omega_prev"],
                            f["vorticity_fresh"])
 
     def initialise(self, sim):

@@ -21,12 +21,13 @@ from __future__ import annotations
 import quadrants as qd
 
 from ..kernels.cubic_spline import grad_w
+from ..neighbors.grid import PairIndex
 from ..particles.container import FieldSpec
 from .vorticity import AccelerationWork, compute_curl, work_terms
 
 
 @qd.kernel
-def _kernel_confinement(n: qd.i32, x: qd.template(), m: qd.template(), rho: qd.template(), nbr: qd.template(),
+def _kernel_confinement(n: qd.i32, x: qd.template(), m: qd.template(), rho: qd.template(), nbr: PairIndex,
                         off: qd.template(), h: qd.f32, eps: qd.f32, sign: qd.f32, omega: qd.template(),
                         v: qd.template(), a: qd.template()) -> qd.types.vector(2, qd.f64):
     work = qd.Vector([qd.f64(0.0), qd.f64(0.0)])

@@ -22,6 +22,7 @@ import math
 
 import quadrants as qd
 
+from ..neighbors.grid import PairIndex
 from ..particles.container import FieldSpec
 from .vorticity import CUTOFF_BAND, VorticityRestoring, add_velocity, compute_curl
 
@@ -29,7 +30,7 @@ EPS_R = 0.1   # regulariser 0.1 h in the Biot-Savart denominator
 
 
 @qd.kernel
-def _kernel_stream(n: qd.i32, x: qd.template(), m: qd.template(), rho: qd.template(), nbr: qd.template(),
+def _kernel_stream(n: qd.i32, x: qd.template(), m: qd.template(), rho: qd.template(), nbr: PairIndex,
                    off: qd.template(), h: qd.f32, dw: qd.template(), psi: qd.template()):
     c = 1.0 / (4.0 * math.pi)
     cut = h * (1.0 - CUTOFF_BAND)
