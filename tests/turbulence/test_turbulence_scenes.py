@@ -3,9 +3,12 @@ three comparison models, and what they show about the paper's claims.
 
 Measured on this machine (the numbers the assertions are built around, so a change shows):
 * S1, settled tank (r = 0.02 m, 1,200 particles, 1.5 s): mean kinetic energy over the last 0.5 s.
-  The baseline (no model) itself varies by 10-25 % under float-level perturbations (DFSPH 0.0100,
-  0.0112, 0.0123 J), so each model is compared with that measured noise band. No model adds energy
-  to a fluid at rest beyond the solver's noise.
+  The baseline (no model) itself varies by 10-25 % under float-level perturbations (six runs from
+  positions moved by 1e-7 m: DFSPH 0.0088-0.0110 J, mean 0.0101; IISPH 0.0112-0.0128, mean 0.0123),
+  so each model is compared with that measured noise band. No model adds energy to a fluid at rest
+  beyond the solver's noise. Means of six: with DFSPH Rankine 0.0056, micropolar 0.0100, vorticity
+  confinement 0.0099, Liu 2021 0.0115 J (14 % over the baseline, about two standard errors: the
+  only model above it); with IISPH Rankine 0.0045, Liu 2021 0.0071 J.
 * S2, a Lamb-Oseen vortex tube (Gamma 0.5 m^2/s, sigma 0.12 m) in a closed 0.8 m box without
   gravity or viscosity, 0.6 s at dt 5 ms: kinetic energy 19.8 J ->
   16.4 (no model), 12.2 (beta 0.2), 7.5 (0.4), 5.3 (0.6); enstrophy 2000 -> 4280, 2650, 1130, 690.
@@ -38,19 +41,24 @@ MODELS = ["rankine", "micropolar", "vorticity_confinement", "vorticity_refinemen
 
 
 # S1's "within noise of the baseline": the settled tank's residual motion is chaotic, so a float-level
-# change anywhere (gravity scaled by 1 + 1e-6, or the last bit of a kernel gradient) moves its mean
-# tail energy by 10-25 % (measured: 0.0100, 0.0112, 0.0123 J for the three baselines below, and one
-# model's ratio to a single baseline moved from 0.92 to 1.28 with a rounding change). The noise band
-# is the baseline run three times with gravity perturbed at that level; a model passes when it stays
-# under 1.25 times the band's top.
-NOISE_PERTURBATIONS = (0.0, 1e-6, 2e-6)
+# change anywhere moves its mean tail energy by 10-25 %. Gravity scaled by 1 + 1e-6 (the band of earlier
+# versions) barely decorrelates the runs: its three baselines spanned 0.0087-0.0091 J, while a rounding
+# change in the Laplacians (the same arithmetic reordered) moved the baseline to 0.0103 J and one model
+# from inside that band to 1.43 times its top. The runs here start from the tank's particles moved by
+# 1e-7 m normal noise (seed 0: unmoved), which decorrelates them as a rounding change does (DFSPH,
+# six seeds: baseline 0.0088-0.0110 J, mean 0.0101). A model passes when the mean of its three runs
+# stays under 1.25 times the top of the baseline's three.
+NOISE_SEEDS = (0, 1, 2)
+JITTER = 1e-7          # m
 
 
 @functools.cache
-def _tank_tail_energy(solver: str, model: str, perturb: float = 0.0) -> float:
+def _tank_tail_energy(solver: str, model: str, seed: int = 0) -> float:
     sim = rankine.build("hydrostatic_tank", {"Configuration.particleRadius": 0.02, "Configuration.simulationMethod": solver,
-                                             "Configuration.maxError": 0.05, "Materials.0.vorticityMethod": model,
-                                             "Configuration.gravitation": [0, -9.81 * (1 + perturb), 0]})
+                                             "Configuration.maxError": 0.05, "Materials.0.vorticityMethod": model})
+    if seed:
+        x = sim.fluid.numpy("x")
+        sim.fluid.set_numpy("x", (x + np.random.default_rng(seed).normal(0.0, JITTER, x.shape)).astype(np.float32))
     eks = []
     while sim.t < 1.5:
         st = sim.step()
@@ -62,11 +70,13 @@ def _tank_tail_energy(solver: str, model: str, perturb: float = 0.0) -> float:
 @pytest.mark.parametrize("solver", ["dfsph", "iisph"])
 @pytest.mark.parametrize("model", MODELS)
 def test_s1_models_add_no_energy_to_a_settled_tank(solver, model):
-    band = [_tank_tail_energy(solver, "none", e) for e in NOISE_PERTURBATIONS]
+    band = [_tank_tail_energy(solver, "none", s) for s in NOISE_SEEDS]
     assert max(band) / min(band) < 2.0, f"the baseline's own noise band is too wide to test against: {band}"
-    ek = _tank_tail_energy(solver, model)
-    assert ek < 1.25 * max(band), (f"{model} with {solver}: settled kinetic energy {ek:.4g} J, above the baseline's "
-                                   f"noise band {min(band):.4g}-{max(band):.4g} J")
+    runs = [_tank_tail_energy(solver, model, s) for s in NOISE_SEEDS]
+    ek = float(np.mean(runs))
+    assert ek < 1.25 * max(band), (f"{model} with {solver}: settled kinetic energy {ek:.4g} J (runs "
+                                   f"{', '.join(f'{e:.4g}' for e in runs)}), above the baseline's noise band "
+                                   f"{min(band):.4g}-{max(band):.4g} J")
 
 
 def _vortex_box(beta=0.0, model="rankine", params=None, T=0.6, nu=0.05, config=None):
