@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 import rankine
-from rankine.geometry.mesh import box_mesh, offset_surface
+from rankine.geometry.mesh import offset_surface
 from rankine.geometry.sampling import sample_surface
+from rankine.geometry.triangles import box
 from rankine.kernels.cubic_spline import w_np
 from rankine.scene.build import WALL_OFFSET_RADII
 
@@ -23,7 +24,7 @@ def test_flat_akinci_wall_replaces_one_missing_lattice_layer_at_2_2_r():
 
 
 def test_box_offset_and_sampling_cover_faces_edges_and_corners():
-    v, f = box_mesh([0, 0, 0], [1, 0.5, 0.5])
+    v, f = box([0, 0, 0], [1, 0.5, 0.5])
     vo = offset_surface(v, f, 0.1)
     np.testing.assert_allclose(vo.min(0), [-0.1] * 3, atol=1e-12)
     np.testing.assert_allclose(vo.max(0), [1.1, 0.6, 0.6], atol=1e-12)

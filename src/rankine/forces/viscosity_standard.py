@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import quadrants as qd
 
-from ..kernels.cubic_spline import LAPLACIAN_EPS
+from ..kernels.cubic_spline import LAPLACIAN_EPS, laplacian_term
 from ..neighbors.grid import PairFactor, PairIndex
 
 DIM = 3
@@ -31,13 +31,13 @@ def _kernel_viscosity(n: qd.i32, x: qd.template(), v: qd.template(), vf: qd.temp
         for k in range(off[i][0], off[i][1]):
             j = nbr[k]
             d = xi - x[j]
-            acc += vf[j] * (vi - v[j]).dot(d) / (d.dot(d) + eps) * (fw[k] * d)
+            acc += laplacian_term(vf[j], vi - v[j], d, fw[k] * d, eps)
         accb = qd.Vector([0.0, 0.0, 0.0])
         if nu_b > 0.0:
             for k in range(offb[i][0], offb[i][1]):
                 b = nbrb[k]
                 d = xi - xb[b]
-                accb += (rho0 * vol[b] / rho[i]) * (vi - vb[b]).dot(d) / (d.dot(d) + eps) * (fwb[k] * d)
+                accb += laplacian_term(rho0 * vol[b] / rho[i], vi - vb[b], d, fwb[k] * d, eps)
         a[i] += c * (nu * acc + nu_b * accb)
 
 

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 
 from .sampling import rotation_matrix
-from .triangles import box, face_normals, load_obj
+from .triangles import face_normals, load_obj
 
 
 class GeometryError(ValueError):
@@ -40,11 +40,6 @@ def place(vertices: np.ndarray, translation, scale, axis, angle: float) -> np.nd
     """SPlisHSPlasH's placement: x' = R (S x) + t."""
     R = rotation_matrix(axis, angle)
     return (np.asarray(vertices) * np.asarray(scale, dtype=np.float64)) @ R.T + np.asarray(translation, dtype=np.float64)
-
-
-def box_mesh(lo, hi):
-    """Closed axis-aligned box as (vertices, faces), outward normals."""
-    return box(lo, hi)
 
 
 def offset_surface(vertices: np.ndarray, faces: np.ndarray, distance: float) -> np.ndarray:

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .triangles import close_pairs, face_normals, facets, is_watertight, merge_vertices, parts
+from .triangles import close_pairs, face_normals, facets, is_watertight, merge_vertices, parts, sorted_edges
 
 
 def rotation_matrix(axis, angle: float) -> np.ndarray:
@@ -144,8 +144,7 @@ def _lattice_facets(vertices, faces, spacing: float, mode: str):
         tri = vertices[faces[g]]                      # (t, 3, 3)
         nrm = normals[g[0]]
         # lattice axis along a boundary edge of the facet (not a diagonal between its triangles)
-        edges = np.sort(np.concatenate([faces[g][:, [0, 1]], faces[g][:, [1, 2]], faces[g][:, [2, 0]]]), axis=1)
-        uniq, counts = np.unique(edges, axis=0, return_counts=True)
+        uniq, counts = np.unique(sorted_edges(faces[g])[0], axis=0, return_counts=True)
         a, b = uniq[np.argmax(counts == 1)] if np.any(counts == 1) else uniq[0]
         e = vertices[b] - vertices[a]
         u = e / np.linalg.norm(e)

@@ -79,7 +79,7 @@ def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return np.divide(n, norm[:, None], out=np.zeros_like(n), where=norm[:, None] > 0)
 
 
-def _edges(faces: np.ndarray):
+def sorted_edges(faces: np.ndarray):
     """(sorted vertex pairs of every face edge, the face of each), three per face."""
     e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
     return np.sort(e, axis=1), np.tile(np.arange(len(faces)), 3)
@@ -87,7 +87,7 @@ def _edges(faces: np.ndarray):
 
 def face_adjacency(faces: np.ndarray) -> np.ndarray:
     """(m, 2) pairs of faces sharing an edge."""
-    e, owner = _edges(faces)
+    e, owner = sorted_edges(faces)
     order = np.lexsort((e[:, 1], e[:, 0]))
     e, owner = e[order], owner[order]
     same = np.all(e[1:] == e[:-1], axis=1)
@@ -138,7 +138,7 @@ def is_watertight(faces: np.ndarray) -> bool:
     """Every edge shared by exactly two faces (a closed surface)."""
     if len(faces) == 0:
         return False
-    e, _ = _edges(np.asarray(faces))
+    e, _ = sorted_edges(np.asarray(faces))
     _, counts = np.unique(e, axis=0, return_counts=True)
     return bool(np.all(counts == 2))
 

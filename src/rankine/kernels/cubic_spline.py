@@ -72,6 +72,13 @@ def grad_w(rij, r: qd.f32, h: qd.f32):
 LAPLACIAN_EPS = 0.01
 
 
+@qd.func
+def laplacian_term(weight: qd.f32, a_ij, x_ij, grad, eps: qd.f32):
+    """One pair's weight (a_ij . x_ij) / (|x_ij|^2 + eps) gradW_ij of Monaghan's first-derivative
+    Laplacian [Mon05] (eps = LAPLACIAN_EPS h^2; the caller multiplies the sum by 2 (d + 2))."""
+    return weight * a_ij.dot(x_ij) / (x_ij.dot(x_ij) + eps) * grad
+
+
 def w_np(r, h):
     r = np.asarray(r, dtype=np.float64)
     q = r / h

@@ -5,14 +5,14 @@ are clamped into the border cells, which keeps the search exact (clamping is mon
 particles closer than h still land in adjacent cells) and only costs speed. Each step the fluid is
 counted into cells, a prefix sum gives cell ranges, and walks over the 27 surrounding cells build
 compressed neighbour lists (fluid-fluid and fluid-boundary, strict r < h, no self pair) with the
-kernel gradient factor f of every pair (gradW_ij = f x_ij): each particle's neighbours sit in one run
-of the list. The
-fluid-fluid list gives each run room for its count at the last build plus a little, so one walk
-counts and fills; the others count first, place the runs by a prefix sum and fill. Every solver
-pass then walks the lists instead of the ~200 candidates of the 27 cells, and forms gradW_ij =
-f x_ij from the stored factor (``pair_gradient``) instead of recomputing the kernel: 8 bytes a
-pair, where the gradient vector itself would take 12 more (measured at 115K: 47 MB of pair storage). Within a cell the particles are in index
-order (not the threads' order), so runs repeat bit for bit.
+kernel gradient factor f of every pair (gradW_ij = f x_ij): each particle's neighbours sit in one
+run of the list. The fluid-fluid list gives each run room for its count at the last build plus a
+little, so one walk counts and fills; the others count first, place the runs by a prefix sum and
+fill. Every solver pass then walks the lists instead of the ~200 candidates of the 27 cells, and
+forms gradW_ij = f x_ij from the stored factor (``pair_gradient``) instead of recomputing the
+kernel: 8 bytes a pair, where the gradient vector itself would take 12 more (at 115K: 47 MB of
+pair storage). Within a cell the particles are in index order (not the threads' order), so runs
+repeat bit for bit.
 """
 from __future__ import annotations
 
@@ -56,7 +56,7 @@ def column(gx, gy, c, dims, cstart):
 @qd.func
 def pair_gradient(xi, y, nbr: qd.template(), fw: qd.template(), k):
     """gradW(x_i - y_j) of the list's k-th pair, j = nbr[k], for particle i at xi among the positions y
-    the list was built from: the stored factor times x_i - y_j, the same bits as the walk's."""
+    the list was built from: the stored factor times x_i - y_j."""
     return fw[k] * (xi - y[nbr[k]])
 
 
@@ -112,9 +112,9 @@ def _kernel_walk(n: qd.i32, x: qd.template(), ys: qd.template(), same: qd.i32, h
     order; same = 1: the grid holds x itself, skip self). mode 0: cnt[i] = the number of neighbours
     (r < h), branch-free (self is counted and taken off). mode 1: write the neighbours of i into its
     room start[i] .. start[i + 1], as many as fit, cnt[i] = how many there are (all of them), span[i] =
-    the part written, with fw = f, gradW(x_i - y_j) = f x_ij. mode 2: the same
-    for only the particles whose room was short in the mode-1 walk before (cnt[i] longer than span[i]),
-    each into a run of exactly cnt[i] entries taken from tail[0] on (the free end of the storage).
+    the part written, with fw = f, gradW(x_i - y_j) = f x_ij. mode 2: the same for only the particles
+    whose room was short in the mode-1 walk before (cnt[i] longer than span[i]), each into a run of
+    exactly cnt[i] entries taken from tail[0] on (the free end of the storage).
     Returns (the largest count, the number of particles whose room was short)."""
     h2 = h * h
     inv_h = 1.0 / h
@@ -229,8 +229,8 @@ class NeighborList:
     the counts with their particles when the particles are reordered). A run lists its neighbours
     in the same order either way, wherever it sits. With ``slack`` None every build counts first (a
     walk without writes), then fills: for lists whose counts jump, like the fluid-boundary list (a
-    particle reaching a wall). The pair storage (8 bytes a pair, ndarrays) grows by a quarter when a build
-    needs more, and the outgrown storage is freed.
+    particle reaching a wall). The pair storage (8 bytes a pair, ndarrays) grows by a quarter when
+    a build needs more, and the outgrown storage is freed.
     """
 
     def __init__(self, capacity: int, slack: int | None = 4):

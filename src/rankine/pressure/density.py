@@ -60,8 +60,8 @@ def velocity_divergence(i, x, v, m, nbr: qd.template(), off, fw: qd.template(), 
 @qd.kernel
 def _kernel_pressure_velocity(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), nbr: PairIndex,
                               off: qd.template(), fw: PairFactor, xb: qd.template(), vol: qd.template(),
-                              nbrb: PairIndex, offb: qd.template(), fwb: PairFactor, rho0: qd.f32, dt: qd.f32, kappa: qd.template(), total: qd.template(),
-                              accumulate: qd.i32):
+                              nbrb: PairIndex, offb: qd.template(), fwb: PairFactor, rho0: qd.f32, dt: qd.f32,
+                              kappa: qd.template(), total: qd.template(), accumulate: qd.i32):
     # v_i -= dt (sum_j m_j (k_i + k_j) gradW_ij + sum_b rho0 V_b k_i gradW_ib)   ([BK17] eqs. 10-11);
     # with accumulate, also total_i += k_i (DFSPH's sum over the step, in the same pass)
     for i in range(n):
@@ -84,5 +84,5 @@ def apply_pressure(sim, kappa, total=None):
     total += kappa."""
     f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
     _kernel_pressure_velocity(f.n, f["x"], f["v"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.fw, b["x"], b["volume"],
-                              nb.fb.nbr, nb.fb.span, nb.fb.fw, sim.rho0, sim.dt, kappa, kappa if total is None else total,
-                              int(total is not None))
+                              nb.fb.nbr, nb.fb.span, nb.fb.fw, sim.rho0, sim.dt, kappa,
+                              kappa if total is None else total, int(total is not None))

@@ -29,9 +29,9 @@ from __future__ import annotations
 import quadrants as qd
 
 from ..kernels.reduce import fixed, from_fixed
+from ..neighbors.grid import PairFactor, PairIndex, pair_gradient
 from ..particles.container import FieldSpec
 from ..registry import register
-from ..neighbors.grid import PairFactor, PairIndex, pair_gradient
 from .density import apply_pressure, velocity_divergence
 from .solver import PressureSolver
 
@@ -64,8 +64,9 @@ def _kernel_factor(n: qd.i32, x: qd.template(), m: qd.template(), nbr: PairIndex
 @qd.kernel
 def _kernel_kappa(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), nbr: PairIndex,
                   off: qd.template(), fw: PairFactor, xb: qd.template(), vb: qd.template(), vol: qd.template(),
-                  nbrb: PairIndex, offb: qd.template(), fwb: PairFactor, rho0: qd.f32, dt: qd.f32, rho: qd.template(), alpha: qd.template(),
-                  kappa: qd.template(), divergence: qd.i32, min_nbrs: qd.i32) -> qd.types.vector(2, qd.i64):
+                  nbrb: PairIndex, offb: qd.template(), fwb: PairFactor, rho0: qd.f32, dt: qd.f32, rho: qd.template(),
+                  alpha: qd.template(), kappa: qd.template(), divergence: qd.i32,
+                  min_nbrs: qd.i32) -> qd.types.vector(2, qd.i64):
     # e_i: the density error the current velocities make in one step, in kg/m^3
     #   density solve    [BK15] Alg. 3: e_i = max(rho_i + dt D rho_i/Dt - rho0, 0)
     #   divergence solve [BK15] Alg. 2: e_i = dt max(D rho_i/Dt, 0), 0 below min_nbrs neighbours
@@ -128,8 +129,8 @@ class DFSPH(PressureSolver):
         it = 0
         while True:
             s = _kernel_kappa(n, f["x"], f["v"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.fw, b["x"], b["v"], b["volume"],
-                              nb.fb.nbr, nb.fb.span, nb.fb.fw, sim.rho0, dt, f["rho"], f["alpha"], f["kappa"], int(divergence),
-                              MIN_NEIGHBORS_DIVERGENCE)
+                              nb.fb.nbr, nb.fb.span, nb.fb.fw, sim.rho0, dt, f["rho"], f["alpha"], f["kappa"],
+                              int(divergence), MIN_NEIGHBORS_DIVERGENCE)
             avg, worst = from_fixed(s[0]) / n, from_fixed(s[1])
             self._apply(sim, total)
             it += 1

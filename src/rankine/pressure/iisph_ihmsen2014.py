@@ -37,9 +37,9 @@ from __future__ import annotations
 import quadrants as qd
 
 from ..kernels.reduce import fixed, from_fixed
+from ..neighbors.grid import PairFactor, PairIndex, pair_gradient
 from ..particles.container import FieldSpec
 from ..registry import register
-from ..neighbors.grid import PairFactor, PairIndex, pair_gradient
 from .density import apply_pressure, velocity_divergence
 from .solver import PressureSolver
 
@@ -51,9 +51,9 @@ EPS_AII = 1.0e-9     # a particle without neighbours has a_ii = 0 and no pressur
 @qd.kernel
 def _kernel_predict_advection(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), nbr: PairIndex,
                               off: qd.template(), fw: PairFactor, xb: qd.template(), vb: qd.template(),
-                              vol: qd.template(), nbrb: PairIndex, offb: qd.template(), fwb: PairFactor, rho0: qd.f32, dt: qd.f32,
-                              rho: qd.template(), dii: qd.template(), aii: qd.template(), rho_adv: qd.template(),
-                              p: qd.template(), warm: qd.f32):
+                              vol: qd.template(), nbrb: PairIndex, offb: qd.template(), fwb: PairFactor,
+                              rho0: qd.f32, dt: qd.f32, rho: qd.template(), dii: qd.template(), aii: qd.template(),
+                              rho_adv: qd.template(), p: qd.template(), warm: qd.f32):
     dt2 = dt * dt
     for i in range(n):
         xi = x[i]
@@ -92,7 +92,8 @@ def _kernel_dij_p(n: qd.i32, x: qd.template(), m: qd.template(), nbr: PairIndex,
 @qd.kernel
 def _kernel_jacobi(n: qd.i32, x: qd.template(), m: qd.template(), nbr: PairIndex, off: qd.template(),
                    fw: PairFactor, xb: qd.template(), vol: qd.template(), nbrb: PairIndex, offb: qd.template(),
-                   fwb: PairFactor, rho0: qd.f32, dt: qd.f32, rho: qd.template(), dii: qd.template(), aii: qd.template(),
+                   fwb: PairFactor, rho0: qd.f32, dt: qd.f32, rho: qd.template(), dii: qd.template(),
+                   aii: qd.template(),
                    rho_adv: qd.template(), dij_p: qd.template(), p: qd.template(), p_next: qd.template(),
                    omega: qd.f32) -> qd.types.vector(2, qd.i64):
     # returns (sum e_i, max e_i) of the residuals in fixed point (kernels/reduce.py)
@@ -159,8 +160,8 @@ class IISPH(PressureSolver):
         p, p_next = f["iisph_p"], f["iisph_p_next"]     # swapped after every iteration
         ff, fb = nb.ff, nb.fb
         _kernel_predict_advection(n, f["x"], f["v"], f["m"], ff.nbr, ff.span, ff.fw, b["x"], b["v"], b["volume"],
-                                  fb.nbr, fb.span, fb.fw, sim.rho0, dt, f["rho"], f["iisph_dii"], f["iisph_aii"], f["iisph_rho_adv"],
-                                  p, WARM_START)
+                                  fb.nbr, fb.span, fb.fw, sim.rho0, dt, f["rho"], f["iisph_dii"], f["iisph_aii"],
+                                  f["iisph_rho_adv"], p, WARM_START)
         eta = self.p.maxError / 100.0 * sim.rho0
         it = 0
         avg = worst = 0.0

@@ -171,9 +171,9 @@ def remove_fluid_in_bodies(loaded: LoadedScene, x, v, bx, meshes, r: float):
     keep = np.ones(len(x), dtype=bool)
     clearance = FLUID_CLEARANCE_RADII * r
     if len(bx):
-        i, j = close_pairs(x, bx, clearance)
-        near = np.einsum("ij,ij->i", x[i] - bx[j], x[i] - bx[j]) < clearance * clearance
-        keep[i[near]] = False
+        fi, bj = close_pairs(x, bx, clearance)              # |x - bx| <= clearance; the rule is < clearance
+        d = x[fi] - bx[bj]
+        keep[fi[np.einsum("ij,ij->i", d, d) < clearance * clearance]] = False
     for i, rb in enumerate(loaded.scene.RigidBodies):
         vm, fm = meshes[i]
         if rb.isWall or rb.mapInvert or not _watertight(vm, fm):

@@ -46,7 +46,6 @@ import math
 import quadrants as qd
 
 from ..neighbors.grid import PairIndex
-
 from .vorticity import CUTOFF_BAND, VorticityRestoring
 
 ALPHA_OSEEN = 1.25643

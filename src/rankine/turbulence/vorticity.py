@@ -1,7 +1,8 @@
 """SPH vorticity operators shared by the turbulence models (../shared/ALGORITHM.md sections 1 and 3).
 
 All sums run over fluid neighbours of the same phase with 0 < r < h (the fluid-fluid list, with
-the kernel gradient factors it stored at this step's positions); boundary particles take no part. x_ij = x_i - x_j, gradW_ij = grad_i W(x_ij), V_j = m_j / rho_j.
+the kernel gradient factors it stored at this step's positions); boundary particles take no part.
+x_ij = x_i - x_j, gradW_ij = grad_i W(x_ij), V_j = m_j / rho_j.
 
 * curl (paper eq. 1):            omega_i = sum_j V_j (v_i - v_j) x gradW_ij   (+2 Omega for v = Omega x x)
 * dissipated vorticity (R1):     delta_omega_i = omega_ideal_i - omega_act_i, with the ideal vorticity
@@ -17,7 +18,7 @@ from __future__ import annotations
 
 import quadrants as qd
 
-from ..kernels.cubic_spline import LAPLACIAN_EPS
+from ..kernels.cubic_spline import LAPLACIAN_EPS, laplacian_term
 from ..neighbors.grid import PairFactor, PairIndex, pair_gradient
 from ..particles.container import FieldSpec
 
@@ -87,7 +88,7 @@ def _kernel_dissipated(n: qd.i32, x: qd.template(), v: qd.template(), vol: qd.te
             act += vj * (vi - v[j]).cross(g)
             # (v_j - v_i) (x) g applied to w_i is (v_j - v_i) (g . w_i)
             stretch += vj * (v[j] - vi) * g.dot(wi)
-            lap += vj * (wi - w_prev[j]).dot(d) / (d.dot(d) + eps) * g
+            lap += laplacian_term(vj, wi - w_prev[j], d, g, eps)
         ideal = wi
         if eq2:
             ideal = wi + dt * (stretch + nu * c * lap)
