@@ -11,7 +11,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 import rankine
-from rankine.kernels.cubic_spline import grad_w_np
+from rankine.kernels.cubic_spline import grad_w_np, w_np
 from rankine.pressure.density import apply_pressure, compute_density
 from rankine.pressure.dfsph_bender2015 import _kernel_factor, _kernel_kappa
 from rankine.forces.viscosity_standard import StandardViscosity
@@ -22,9 +22,28 @@ def sim():
     s = rankine.build("dam_break", {"Configuration.particleRadius": 0.025})
     for _ in range(30):
         s.step()
-    s.neighbors.update(s.fluid, s.boundary)      # lists at the current positions
-    compute_density(s)
+    s.neighbors.update(s.fluid, s.boundary, s.rho0)      # lists (and densities) at the current positions
     return s
+
+
+def test_density_summed_in_the_walks_equals_the_plain_pass(sim):
+    """The lists' walks sum rho and V as they build; the plain pass over the finished lists must give the
+    same bits (same terms, same order), and both must match brute force."""
+    rho, vol = sim.fluid.numpy("rho").copy(), sim.fluid.numpy("V").copy()
+    compute_density(sim)
+    np.testing.assert_array_equal(sim.fluid.numpy("rho"), rho)
+    np.testing.assert_array_equal(sim.fluid.numpy("V"), vol)
+    n, h = sim.fluid.n, sim.h
+    x = sim.fluid.numpy("x").astype(np.float64)
+    xb = sim.boundary.set.numpy("x").astype(np.float64)
+    m = sim.fluid.numpy("m").astype(np.float64)
+    ref = m * w_np(0.0, h)
+    i, j = _pairs(x, x, h, True)
+    ref += _sum(i, m[j] * w_np(np.linalg.norm(x[i] - x[j], axis=1), h), n)
+    i, b = _pairs(x, xb, h, False)
+    ref += _sum(i, sim.rho0 * sim.boundary.set.numpy("volume")[b] * w_np(np.linalg.norm(x[i] - xb[b], axis=1), h), n)
+    np.testing.assert_allclose(rho, ref, rtol=1e-5)
+    assert (rho < 0.9 * sim.rho0).any() and (rho > 0.99 * sim.rho0).any()     # a free surface and a bulk
 
 
 def _pairs(x, y, h, same):

@@ -20,7 +20,7 @@ import numpy as np
 import quadrants as qd
 
 from .. import backend
-from ..kernels.cubic_spline import PI, grad_w_factor_inv
+from ..kernels.cubic_spline import PI, grad_w_factor_inv, w
 from ..kernels.reduce import ExclusiveScan
 from ..particles.container import kernel_copy, kernel_gather
 
@@ -107,7 +107,8 @@ def _kernel_gather_sorted(n: qd.i32, x: qd.template(), order: qd.template(), xs:
 def _kernel_walk(n: qd.i32, x: qd.template(), ys: qd.template(), same: qd.i32, h: qd.f32,
                  lo: vec3, inv_cell: qd.f32, dims: ivec3, cstart: qd.template(), order: qd.template(),
                  cnt: qd.template(), start: qd.template(), span: qd.template(), nbr: PairIndex,
-                 fw: PairFactor, tail: qd.template(), mode: qd.template()) -> ivec2:
+                 fw: PairFactor, tail: qd.template(), mode: qd.template(), m: qd.template(),
+                 weight: qd.template(), scale: qd.f32, rho: qd.template(), vol_f: qd.template()) -> ivec2:
     """Walk the 27 cells around each x[i] over the grid's particles (ys: their positions in cell
     order; same = 1: the grid holds x itself, skip self). mode 0: cnt[i] = the number of neighbours
     (r < h), branch-free (self is counted and taken off). mode 1: write the neighbours of i into its
@@ -115,12 +116,16 @@ def _kernel_walk(n: qd.i32, x: qd.template(), ys: qd.template(), same: qd.i32, h
     the part written, with fw = f, gradW(x_i - y_j) = f x_ij. mode 2: the same for only the particles
     whose room was short in the mode-1 walk before (cnt[i] longer than span[i]), each into a run of
     exactly cnt[i] entries taken from tail[0] on (the free end of the storage).
+    Modes 1 and 2 also sum the density over the pairs they write (the distances are at hand):
+    rho[i] = (same: m_i W(0), else rho[i]) + sum_j scale weight_j W_ij and vol_f[i] = m_i / rho[i]
+    (a particle whose room was short gets its whole sum from its mode-2 walk or the full second walk).
     Returns (the largest count, the number of particles whose room was short)."""
     h2 = h * h
     inv_h = 1.0 / h
     gl = 48.0 / (PI * h2 * h2)          # the gradient's constant 48 / (pi h^3), over h
     most = 0
     short = 0
+    dump = nbr.shape[0] - 1
     for i in range(n):
         if qd.static(mode == 2):
             if cnt[i] <= span[i][1] - span[i][0]:
@@ -144,15 +149,30 @@ def _kernel_walk(n: qd.i32, x: qd.template(), ys: qd.template(), same: qd.i32, h
                     r2 = d.dot(d)
                     if qd.static(mode == 0):
                         k += qd.select(r2 < h2, 1, 0)
-                    elif r2 < h2:
-                        j = order[s]
-                        if same == 0 or j != i:
-                            if k < room:
-                                nbr[k] = j
-                                fw[k] = grad_w_factor_inv(r2, inv_h, gl)
-                            k += 1
+                    else:
+                        # branch-free: every candidate's slot is written where the next neighbour goes
+                        # (past the room: the guard entry at the end of the storage)
+                        ok = qd.select(r2 < h2, 1, 0) * qd.select(same == 0 or order[s] != i, 1, 0)
+                        nbr[qd.select(k < room, k, dump)] = s
+                        k += ok
         if qd.static(mode == 0):
             k -= same
+        if qd.static(mode > 0):
+            # the slots written become neighbour indices with their gradient factors
+            # (and the density summed over them, in list order, as pressure/density.py's plain pass does)
+            acc = rho[i]
+            if same:
+                acc = m[i] * w(0.0, h)
+            for kk in range(k0, qd.min(k, room)):
+                s = nbr[kk]
+                d = xi - ys[s]
+                j = order[s]
+                nbr[kk] = j
+                r2 = d.dot(d)
+                fw[kk] = grad_w_factor_inv(r2, inv_h, gl)
+                acc += scale * weight[j] * w(qd.sqrt(r2), h)
+            rho[i] = acc
+            vol_f[i] = m[i] / acc
         count = k - k0
         cnt[i] = count
         qd.atomic_max(most, count)
@@ -255,22 +275,28 @@ class NeighborList:
     def _alloc_pairs(self, pairs: int):
         self.pair_capacity = max(int(pairs), 1)
         self.nbr = self.fw = None                      # the outgrown storage goes before the new comes
-        self.nbr = qd.ndarray(qd.i32, shape=self.pair_capacity)
+        self.nbr = qd.ndarray(qd.i32, shape=self.pair_capacity + 1)   # + the walk's guard entry
         self.fw = qd.ndarray(qd.f32, shape=self.pair_capacity)
 
     def _fit(self, total: int):
         if total > self.pair_capacity:
             self._alloc_pairs(int(total * 1.25) + 1024)
 
-    def build(self, n: int, x, grid: UniformGrid, same: bool):
-        """Neighbours of x[0..n) among the particles the grid was built from (same: the grid holds x)."""
+    def build(self, n: int, x, grid: UniformGrid, same: bool, density):
+        """Neighbours of x[0..n) among the particles the grid was built from (same: the grid holds x), and
+        their density sum: ``density`` = (m, weight, scale, rho, V), the fluid's masses, the grid particles'
+        weights (fluid: their masses, scale 1; boundary samples: their volumes, scale rho0) and the fields
+        rho and V = m / rho. The fluid-fluid list (same) starts rho_i at m_i W(0); any other adds to it, and
+        is built with ``slack`` None (a partial sum re-walked would be counted twice)."""
+        if not same and self.slack is not None:
+            raise ValueError("a list of another particle set adds to the density: it must count first (slack None)")
         if n > self.capacity:
             self._alloc_particles(int(n * 1.25) + 16)
         lo, inv, dims = grid.args
 
         def walk(mode: int) -> tuple[int, int]:
             r = _kernel_walk(n, x, grid.sorted_x, int(same), grid.h, lo, inv, dims, grid.start, grid.order,
-                             self.cnt, self.start, self.span, self.nbr, self.fw, self.tail, mode)
+                             self.cnt, self.start, self.span, self.nbr, self.fw, self.tail, mode, *density)
             return int(r[0]), int(r[1])
 
         short = 1

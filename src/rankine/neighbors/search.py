@@ -1,4 +1,5 @@
-"""The per-step neighbourhood: fluid grid, fluid-fluid and fluid-boundary lists, periodic re-sort."""
+"""The per-step neighbourhood: fluid grid, fluid-fluid and fluid-boundary lists (with the densities they sum),
+periodic re-sort."""
 from __future__ import annotations
 
 from .grid import NeighborList, UniformGrid
@@ -12,8 +13,9 @@ class NeighborSearch:
         self.sort_interval = int(sort_interval)
         self.steps = 0             # updates so far (the re-sort schedule; checkpointed)
 
-    def update(self, fluid, boundary):
-        """Re-sort the fluid by cell every sort_interval steps, then rebuild both lists."""
+    def update(self, fluid, boundary, rho0: float):
+        """Re-sort the fluid by cell every sort_interval steps, then rebuild both lists, which also sum the
+        fluid's densities rho and volumes V = m / rho (the plain pass: pressure/density.py)."""
         n = fluid.n
         self.grid.build(n, fluid["x"])
         if self.steps % self.sort_interval == 0:
@@ -21,8 +23,9 @@ class NeighborSearch:
             self.ff.permute(n, self.grid.order)
             self.grid.build(n, fluid["x"])
         self.steps += 1
-        self.ff.build(n, fluid["x"], self.grid, same=True)
+        m, rho, vol = fluid["m"], fluid["rho"], fluid["V"]
+        self.ff.build(n, fluid["x"], self.grid, True, (m, m, 1.0, rho, vol))
         if boundary.n:
-            self.fb.build(n, fluid["x"], boundary.grid, same=False)
+            self.fb.build(n, fluid["x"], boundary.grid, False, (m, boundary.set["volume"], rho0, rho, vol))
         else:
             self.fb.clear()

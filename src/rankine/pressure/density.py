@@ -34,6 +34,9 @@ def _kernel_density(n: qd.i32, x: qd.template(), m: qd.template(), nbr: PairInde
 
 
 def compute_density(sim):
+    """rho and V over the current lists: the plain pass. A step does not call it: the lists' walks sum the
+    same terms in the same order as they build (neighbors/grid.py), bit for bit the same
+    (tests/unit/test_pressure_passes.py)."""
     f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
     _kernel_density(f.n, f["x"], f["m"], nb.ff.nbr, nb.ff.span, b["x"], b["volume"], nb.fb.nbr, nb.fb.span,
                     sim.h, sim.rho0, f["rho"], f["V"])

@@ -1,7 +1,7 @@
 """The one fixed step skeleton. Solvers and models fill its hooks; none rewrites it.
 
-  neighbours -> density -> pressure.pre_forces (DFSPH: divergence solve) -> non-pressure stages
-  (gravity first, then the scene's models in order; each writes acceleration or velocity) ->
+  neighbours (whose walks also sum the densities) -> pressure.pre_forces (DFSPH: divergence solve) ->
+  non-pressure stages (gravity first, then the scene's models in order; each writes acceleration or velocity) ->
   time step (CFL) -> predict velocity (v += dt a) -> pressure.solve -> advect (x += dt v) ->
   bodies (animated bodies to their pose at t + dt) -> emit (sinks remove, emitters add) -> time
 
@@ -11,13 +11,11 @@ from __future__ import annotations
 
 import time
 
-from ..pressure.density import compute_density
 from .timestep import _kernel_advect, _kernel_predict
 
 
-
 def stage_names(sim) -> list[str]:
-    return ["neighbors", "density", "pre_forces", *[s.name for s in sim.stages], "timestep", "pressure", "advect",
+    return ["neighbors", "pre_forces", *[s.name for s in sim.stages], "timestep", "pressure", "advect",
             "bodies", "emit"]
 
 
@@ -47,9 +45,7 @@ def step(sim) -> dict:
     timer = _Timer(sim.sync)
     f = sim.fluid
     with timer("neighbors"):
-        sim.neighbors.update(f, sim.boundary)
-    with timer("density"):
-        compute_density(sim)
+        sim.neighbors.update(f, sim.boundary, sim.rho0)
     with timer("pre_forces"):
         sim.solver.pre_forces(sim)
     for stage in sim.stages:

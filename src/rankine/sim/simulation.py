@@ -231,6 +231,4 @@ class Simulation:
 
     def refresh_density(self):
         """Recompute neighbours and densities for the current positions (e.g. before step 0 output)."""
-        from ..pressure.density import compute_density
-        self.neighbors.update(self.fluid, self.boundary)
-        compute_density(self)
+        self.neighbors.update(self.fluid, self.boundary, self.rho0)
