@@ -126,6 +126,18 @@ def reset() -> None:
     init(settings["arch"], settings["threads"], settings["debug"])
 
 
+# A parallel loop hands its work to quadrants' thread pool and waits for it: about 50 us a launch on this
+# 2-core machine, and a one-field loop over 30,000 particles then takes 90 us against 20 us on the calling
+# thread alone (benchmarks/bench_launch.py). Light loops (a few operations an element, run every step) over
+# fewer elements than this therefore run serially on the CPU; on the GPU they never do.
+SERIAL_BELOW = 100_000
+
+
+def serial(n: int) -> bool:
+    """Whether a light kernel over n elements runs on the calling thread (its ``serial`` template argument)."""
+    return _state.get("arch") == "cpu" and n < SERIAL_BELOW
+
+
 def arch() -> str | None:
     """The initialised architecture, or None before init()."""
     return _state.get("arch")

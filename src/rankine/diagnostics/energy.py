@@ -5,14 +5,16 @@ from __future__ import annotations
 
 import quadrants as qd
 
+from .. import backend
 from ..neighbors.grid import vec3
 
 
 @qd.kernel
 def _kernel_moments(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(),
-                    g: vec3) -> qd.types.vector(12, qd.f64):
+                    g: vec3, serial: qd.template()) -> qd.types.vector(12, qd.f64):
     # [kinetic, potential, sum m, sum m x (3), sum m v (3), sum m x cross v (3)]
     s = qd.Vector([qd.f64(0.0)] * 12)
+    qd.loop_config(serialize=serial)
     for i in range(n):
         mi = qd.f64(m[i])
         xi = qd.Vector([qd.f64(x[i][0]), qd.f64(x[i][1]), qd.f64(x[i][2])])
@@ -29,7 +31,8 @@ def fluid_diagnostics(sim) -> tuple[float, float, tuple[float, float, float]]:
     f = sim.fluid
     if f.n == 0:
         return 0.0, 0.0, (0.0, 0.0, 0.0)
-    s = [float(c) for c in _kernel_moments(f.n, f["x"], f["v"], f["m"], vec3(*[float(c) for c in sim.gravity]))]
+    s = [float(c) for c in _kernel_moments(f.n, f["x"], f["v"], f["m"], vec3(*[float(c) for c in sim.gravity]),
+                                                backend.serial(f.n))]
     ek, ep, mass, mx, p, lo = s[0], s[1], s[2], s[3:6], s[6:9], s[9:12]
     c = [mx[k] / mass for k in range(3)]
     # sum m (x - c) x v = sum m x x v - c x sum m v

@@ -108,10 +108,11 @@ def _kernel_zone(n: qd.i32, x: qd.template(), v: qd.template(), c: vec3, RT: mat
 @qd.kernel
 def _kernel_mark_keep(n: qd.i32, x: qd.template(), lo: vec3, hi: vec3, nbox: qd.i32, box_lo: qd.template(),
                       box_hi: qd.template(), keep_in: qd.i32, keep_lo: vec3, keep_hi: vec3,
-                      keep: qd.template()) -> qd.types.vector(2, qd.i32):
+                      keep: qd.template(), serial: qd.template()) -> qd.types.vector(2, qd.i32):
     """keep[i] = 0 for particles to remove; returns (removed, of them outside the domain)."""
     removed = 0
     outside = 0
+    qd.loop_config(serialize=serial)
     for i in range(n):
         p = x[i]
         k = 1
@@ -169,7 +170,7 @@ class Sources:
         rb = self.reuse_box
         counts = _kernel_mark_keep(f.n, f["x"], vec3(*lo), vec3(*hi), self.nbox, self.box_lo, self.box_hi,
                                    int(rb is not None), vec3(*(rb[0] if rb else lo)), vec3(*(rb[1] if rb else hi)),
-                                   self.keep)
+                                   self.keep, backend.serial(f.n))
         removed, out = int(counts[0]), int(counts[1])
         if removed:
             f.compact(self.keep)

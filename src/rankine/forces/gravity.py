@@ -3,11 +3,13 @@ from __future__ import annotations
 
 import quadrants as qd
 
+from .. import backend
 from ..neighbors.grid import vec3
 
 
 @qd.kernel
-def _kernel_set_acceleration(n: qd.i32, a: qd.template(), g: vec3):
+def _kernel_set_acceleration(n: qd.i32, a: qd.template(), g: vec3, serial: qd.template()):
+    qd.loop_config(serialize=serial)
     for i in range(n):
         a[i] = g
 
@@ -23,4 +25,4 @@ class Gravity:
         pass
 
     def apply(self, sim):
-        _kernel_set_acceleration(sim.fluid.n, sim.fluid["a"], self.g)
+        _kernel_set_acceleration(sim.fluid.n, sim.fluid["a"], self.g, backend.serial(sim.fluid.n))

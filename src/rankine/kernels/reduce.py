@@ -32,8 +32,10 @@ SCAN_BLOCK = 1024                # entries per block of the two-level prefix sum
 
 
 @qd.kernel
-def _kernel_scan_blocks(n: qd.i32, cnt: qd.template(), out: qd.template(), block_sum: qd.template()):
+def _kernel_scan_blocks(n: qd.i32, cnt: qd.template(), out: qd.template(), block_sum: qd.template(),
+                        serial: qd.template()):
     # each block's own exclusive prefix sum, and its total
+    qd.loop_config(serialize=serial)
     for b in range((n + SCAN_BLOCK - 1) // SCAN_BLOCK):
         s = 0
         for k in range(b * SCAN_BLOCK, qd.min((b + 1) * SCAN_BLOCK, n)):
@@ -43,7 +45,7 @@ def _kernel_scan_blocks(n: qd.i32, cnt: qd.template(), out: qd.template(), block
 
 
 @qd.kernel
-def _kernel_scan_offsets(n: qd.i32, block_sum: qd.template(), out: qd.template()) -> qd.i32:
+def _kernel_scan_offsets(n: qd.i32, block_sum: qd.template(), out: qd.template(), serial: qd.template()) -> qd.i32:
     # the blocks' totals scanned in place (few: n / 1024), then added to every entry
     nb = (n + SCAN_BLOCK - 1) // SCAN_BLOCK
     total = 0
@@ -52,6 +54,7 @@ def _kernel_scan_offsets(n: qd.i32, block_sum: qd.template(), out: qd.template()
         s = block_sum[b]
         block_sum[b] = total
         total += s
+    qd.loop_config(serialize=serial)
     for k in range(n):
         out[k] += block_sum[k // SCAN_BLOCK]
     out[n] = total
@@ -69,5 +72,6 @@ class ExclusiveScan:
         blocks = (int(n) + SCAN_BLOCK - 1) // SCAN_BLOCK
         if self.block_sum is None or self.block_sum.shape[0] < max(blocks, 1):
             self.block_sum = backend.field(qd.i32, max(int(blocks * 1.25) + 4, 1), self)
-        _kernel_scan_blocks(n, cnt, out, self.block_sum)
-        return int(_kernel_scan_offsets(n, self.block_sum, out))
+        light = backend.serial(n)
+        _kernel_scan_blocks(n, cnt, out, self.block_sum, light)
+        return int(_kernel_scan_offsets(n, self.block_sum, out, light))

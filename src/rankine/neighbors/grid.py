@@ -67,9 +67,11 @@ def _flat(c, dims):
 
 @qd.kernel
 def _kernel_count(n: qd.i32, x: qd.template(), lo: vec3, inv_cell: qd.f32, dims: ivec3,
-                  count: qd.template(), cell_of: qd.template(), slot: qd.template()):
-    for c in count:
+                  count: qd.template(), cell_of: qd.template(), slot: qd.template(), serial: qd.template()):
+    qd.loop_config(serialize=serial)
+    for c in range(count.shape[0]):
         count[c] = 0
+    qd.loop_config(serialize=serial)
     for i in range(n):
         c = _flat(cell3(x[i], lo, inv_cell, dims), dims)
         cell_of[i] = c
@@ -78,15 +80,17 @@ def _kernel_count(n: qd.i32, x: qd.template(), lo: vec3, inv_cell: qd.f32, dims:
 
 @qd.kernel
 def _kernel_place(n: qd.i32, cell_of: qd.template(), slot: qd.template(), start: qd.template(),
-                  order: qd.template()):
+                  order: qd.template(), serial: qd.template()):
+    qd.loop_config(serialize=serial)
     for i in range(n):
         order[start[cell_of[i]] + slot[i]] = i
 
 
 @qd.kernel
-def _kernel_sort_cells(ncell: qd.i32, start: qd.template(), order: qd.template()):
+def _kernel_sort_cells(ncell: qd.i32, start: qd.template(), order: qd.template(), serial: qd.template()):
     # the atomic slots leave a cell's particles in thread order; insertion-sort each cell's few
     # entries by index so the lists (and every sum over them) are the same in every run
+    qd.loop_config(serialize=serial)
     for c in range(ncell):
         for s in range(start[c] + 1, start[c + 1]):
             key = order[s]
@@ -98,7 +102,9 @@ def _kernel_sort_cells(ncell: qd.i32, start: qd.template(), order: qd.template()
 
 
 @qd.kernel
-def _kernel_gather_sorted(n: qd.i32, x: qd.template(), order: qd.template(), xs: qd.template()):
+def _kernel_gather_sorted(n: qd.i32, x: qd.template(), order: qd.template(), xs: qd.template(),
+                          serial: qd.template()):
+    qd.loop_config(serialize=serial)
     for s in range(n):
         xs[s] = x[order[s]]
 
@@ -185,8 +191,9 @@ def _kernel_walk(n: qd.i32, x: qd.template(), ys: qd.template(), same: qd.i32, h
 
 @qd.kernel
 def _kernel_room(n: qd.i32, known: qd.i32, cnt: qd.template(), fallback: qd.i32, slack: qd.i32,
-                 room: qd.template()):
+                 room: qd.template(), serial: qd.template()):
     # the room of each particle's run: its count at the last build plus slack (fallback for new particles)
+    qd.loop_config(serialize=serial)
     for i in range(n):
         c = fallback
         if i < known:
@@ -227,11 +234,12 @@ class UniformGrid:
         if n > self.capacity:
             self._alloc(int(n * 1.5) + 16)
         lo, inv, dims = self.args
-        _kernel_count(n, x, lo, inv, dims, self.count, self.cell_of, self.slot)
+        light = backend.serial(max(n, self.ncell))
+        _kernel_count(n, x, lo, inv, dims, self.count, self.cell_of, self.slot, light)
         self.scan(self.count, self.start, self.ncell)
-        _kernel_place(n, self.cell_of, self.slot, self.start, self.order)
-        _kernel_sort_cells(self.ncell, self.start, self.order)
-        _kernel_gather_sorted(n, x, self.order, self.sorted_x)
+        _kernel_place(n, self.cell_of, self.slot, self.start, self.order, light)
+        _kernel_sort_cells(self.ncell, self.start, self.order, light)
+        _kernel_gather_sorted(n, x, self.order, self.sorted_x, light)
 
 
 class NeighborList:
@@ -301,7 +309,7 @@ class NeighborList:
 
         short = 1
         if self.slack is not None and self.known:
-            _kernel_room(n, min(self.known, n), self.cnt, self.max_count, self.slack, self.room)
+            _kernel_room(n, min(self.known, n), self.cnt, self.max_count, self.slack, self.room, backend.serial(n))
             rooms = self.scan(self.room, self.start, n)
             self._fit(rooms)
             self.max_count, short = walk(1)

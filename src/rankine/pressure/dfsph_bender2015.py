@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import quadrants as qd
 
+from .. import backend
 from ..kernels.reduce import fixed, from_fixed
 from ..neighbors.grid import PairFactor, PairIndex, pair_gradient
 from ..particles.container import FieldSpec
@@ -90,14 +91,17 @@ def _kernel_kappa(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(
 
 
 @qd.kernel
-def _kernel_warm_start(n: qd.i32, total: qd.template(), kappa: qd.template(), factor: qd.f32):
+def _kernel_warm_start(n: qd.i32, total: qd.template(), kappa: qd.template(), factor: qd.f32,
+                       serial: qd.template()):
+    qd.loop_config(serialize=serial)
     for i in range(n):
         kappa[i] = factor * total[i]
         total[i] = 0.0
 
 
 @qd.kernel
-def _kernel_pressure(n: qd.i32, total: qd.template(), rho: qd.template(), p: qd.template()):
+def _kernel_pressure(n: qd.i32, total: qd.template(), rho: qd.template(), p: qd.template(), serial: qd.template()):
+    qd.loop_config(serialize=serial)
     for i in range(n):
         p[i] = total[i] * rho[i] * rho[i]
 
@@ -124,7 +128,7 @@ class DFSPH(PressureSolver):
         f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
         n, dt = f.n, sim.dt
         total = f[total_name]
-        _kernel_warm_start(n, total, f["kappa"], WARM_START)
+        _kernel_warm_start(n, total, f["kappa"], WARM_START, backend.serial(n))
         self._apply(sim, total)
         it = 0
         while True:
@@ -160,7 +164,7 @@ class DFSPH(PressureSolver):
             return
         it, avg, worst = self._iterate(sim, "kappa_density", False, self.p.maxError / 100.0 * sim.rho0,
                                        self.p.minIterations, self.p.maxIterations)
-        _kernel_pressure(f.n, f["kappa_density"], f["rho"], f["p"])
+        _kernel_pressure(f.n, f["kappa_density"], f["rho"], f["p"], backend.serial(f.n))
         self.stats["pressure_iterations"] = it
         self.stats["density_error_avg"] = 100.0 * avg / sim.rho0
         self.stats["density_error_max"] = 100.0 * worst / sim.rho0

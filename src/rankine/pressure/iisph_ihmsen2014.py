@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import quadrants as qd
 
+from .. import backend
 from ..kernels.reduce import fixed, from_fixed
 from ..neighbors.grid import PairFactor, PairIndex, pair_gradient
 from ..particles.container import FieldSpec
@@ -127,7 +128,8 @@ def _kernel_jacobi(n: qd.i32, x: qd.template(), m: qd.template(), nbr: PairIndex
 
 @qd.kernel
 def _kernel_finish(n: qd.i32, latest: qd.template(), rho: qd.template(), p: qd.template(), kappa: qd.template(),
-                   p_out: qd.template()):
+                   p_out: qd.template(), serial: qd.template()):
+    qd.loop_config(serialize=serial)
     for i in range(n):
         pi = latest[i]
         p[i] = pi
@@ -175,7 +177,7 @@ class IISPH(PressureSolver):
             it += 1
             if (avg <= eta and it >= self.p.minIterations) or it >= self.p.maxIterations:
                 break
-        _kernel_finish(n, p, f["rho"], f["iisph_p"], f["kappa"], f["p"])
+        _kernel_finish(n, p, f["rho"], f["iisph_p"], f["kappa"], f["p"], backend.serial(n))
         apply_pressure(sim, f["kappa"])
         self.stats.update(pressure_iterations=it, density_error_avg=100.0 * avg / sim.rho0,
                           density_error_max=100.0 * worst / sim.rho0, divergence_iterations=0, divergence_error=0.0)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import time
 
+from .. import backend
 from .timestep import _kernel_advect, _kernel_predict
 
 
@@ -53,11 +54,11 @@ def step(sim) -> dict:
             stage.apply(sim)
     with timer("timestep"):
         sim.dt = sim.timestep.next_dt(sim)
-        _kernel_predict(f.n, f["v"], f["a"], sim.dt)
+        _kernel_predict(f.n, f["v"], f["a"], sim.dt, backend.serial(f.n))
     with timer("pressure"):
         sim.solver.solve(sim)
     with timer("advect"):
-        _kernel_advect(f.n, f["x"], f["v"], sim.dt)
+        _kernel_advect(f.n, f["x"], f["v"], sim.dt, backend.serial(f.n))
     with timer("bodies"):
         sim.bodies.move(sim.t + sim.dt)
     with timer("emit"):

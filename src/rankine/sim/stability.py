@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 
+from .. import backend
 from .timestep import _kernel_max_speed
 
 SPEED_FACTOR = 5.0       # a speed 5x beyond anything the scene drives is a blow-up, not a splash
@@ -85,7 +86,7 @@ class StabilityMonitor:
             bad = ~(np.isfinite(x).all(axis=1) & np.isfinite(v).all(axis=1))
             self._fail(sim, f"non-finite position or velocity in {int(bad.sum())} particles",
                        int(np.argmax(bad)) if bad.any() else None)
-        fastest = float(_kernel_max_speed(f.n, f["v"], f["a"], 0.0))
+        fastest = float(_kernel_max_speed(f.n, f["v"], f["a"], 0.0, backend.serial(f.n)))
         limit = self.speed_limit(sim)
         if limit > 0 and fastest > limit:
             speed = np.linalg.norm(sim.velocities(), axis=1)

@@ -13,25 +13,30 @@ import math
 
 import quadrants as qd
 
+from .. import backend
+
 CFL_CONSTANT = 0.4   # [DF] TimeStep.cpp
 
 
 @qd.kernel
-def _kernel_max_speed(n: qd.i32, v: qd.template(), a: qd.template(), dt: qd.f32) -> qd.f32:
+def _kernel_max_speed(n: qd.i32, v: qd.template(), a: qd.template(), dt: qd.f32, serial: qd.template()) -> qd.f32:
     most = 0.0
+    qd.loop_config(serialize=serial)
     for i in range(n):
         qd.atomic_max(most, (v[i] + dt * a[i]).norm())
     return most
 
 
 @qd.kernel
-def _kernel_predict(n: qd.i32, v: qd.template(), a: qd.template(), dt: qd.f32):
+def _kernel_predict(n: qd.i32, v: qd.template(), a: qd.template(), dt: qd.f32, serial: qd.template()):
+    qd.loop_config(serialize=serial)
     for i in range(n):
         v[i] += dt * a[i]
 
 
 @qd.kernel
-def _kernel_advect(n: qd.i32, x: qd.template(), v: qd.template(), dt: qd.f32):
+def _kernel_advect(n: qd.i32, x: qd.template(), v: qd.template(), dt: qd.f32, serial: qd.template()):
+    qd.loop_config(serialize=serial)
     for i in range(n):
         x[i] += dt * v[i]
 
@@ -47,7 +52,7 @@ class TimeStepper:
 
     def next_dt(self, sim) -> float:
         f = sim.fluid
-        self.max_speed = float(_kernel_max_speed(f.n, f["v"], f["a"], sim.dt)) if f.n else 0.0
+        self.max_speed = float(_kernel_max_speed(f.n, f["v"], f["a"], sim.dt, backend.serial(f.n))) if f.n else 0.0
         if not math.isfinite(self.max_speed):
             from .stability import InstabilityError
             raise InstabilityError(f"non-finite velocity at step {sim.step_count}, t = {sim.t:.6g} s")
