@@ -12,7 +12,8 @@ fill. Every solver pass then walks the lists instead of the ~200 candidates of t
 forms gradW_ij = f x_ij from the stored factor (``pair_gradient``) instead of recomputing the
 kernel: 8 bytes a pair, where the gradient vector itself would take 12 more (at 115K: 47 MB of
 pair storage). Within a cell the particles are in index order (not the threads' order), so runs
-repeat bit for bit.
+repeat bit for bit. The walks that fill the lists also sum the fluid's densities over the pairs
+they write (the distances are at hand; the same bits as pressure/density.py's plain pass).
 """
 from __future__ import annotations
 
