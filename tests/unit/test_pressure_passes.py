@@ -8,11 +8,13 @@ DFSPH factor, D rho/Dt, the pressure acceleration and the viscosity.
 """
 import numpy as np
 import pytest
+import quadrants as qd
 from scipy.spatial import cKDTree
 
 import rankine
-from rankine.kernels.cubic_spline import grad_w_np, w_np
-from rankine.pressure.density import apply_pressure, compute_density
+from rankine.kernels.cubic_spline import grad_w_np, w, w_np
+from rankine.neighbors.grid import PairIndex
+from rankine.pressure.density import apply_pressure
 from rankine.pressure.dfsph_bender2015 import _kernel_factor, _kernel_kappa
 from rankine.forces.viscosity_standard import StandardViscosity
 
@@ -26,11 +28,31 @@ def sim():
     return s
 
 
+@qd.kernel
+def _kernel_plain_density(n: qd.i32, x: qd.template(), m: qd.template(), nbr: PairIndex, off: qd.template(),
+                          xb: qd.template(), vol: qd.template(), nbrb: PairIndex, offb: qd.template(),
+                          h: qd.f32, rho0: qd.f32, rho: qd.template(), vol_f: qd.template()):
+    # the plain density pass over the finished lists [AIA+12 eq. 6], the reference for the walks' sums
+    for i in range(n):
+        xi = x[i]
+        s = m[i] * w(0.0, h)
+        for k in range(off[i][0], off[i][1]):
+            j = nbr[k]
+            s += m[j] * w((xi - x[j]).norm(), h)
+        for k in range(offb[i][0], offb[i][1]):
+            b = nbrb[k]
+            s += rho0 * vol[b] * w((xi - xb[b]).norm(), h)
+        rho[i] = s
+        vol_f[i] = m[i] / s
+
+
 def test_density_summed_in_the_walks_equals_the_plain_pass(sim):
     """The lists' walks sum rho and V as they build; the plain pass over the finished lists must give the
     same bits (same terms, same order), and both must match brute force."""
     rho, vol = sim.fluid.numpy("rho").copy(), sim.fluid.numpy("V").copy()
-    compute_density(sim)
+    f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
+    _kernel_plain_density(f.n, f["x"], f["m"], nb.ff.nbr, nb.ff.span, b["x"], b["volume"], nb.fb.nbr, nb.fb.span,
+                          sim.h, sim.rho0, f["rho"], f["V"])
     np.testing.assert_array_equal(sim.fluid.numpy("rho"), rho)
     np.testing.assert_array_equal(sim.fluid.numpy("V"), vol)
     n, h = sim.fluid.n, sim.h

@@ -13,7 +13,8 @@ forms gradW_ij = f x_ij from the stored factor (``pair_gradient``) instead of re
 kernel: 8 bytes a pair, where the gradient vector itself would take 12 more (at 115K: 47 MB of
 pair storage). Within a cell the particles are in index order (not the threads' order), so runs
 repeat bit for bit. The walks that fill the lists also sum the fluid's densities over the pairs
-they write (the distances are at hand; the same bits as pressure/density.py's plain pass).
+they write (the distances are at hand; the same bits as a plain pass over the finished lists,
+tests/unit/test_pressure_passes.py).
 """
 from __future__ import annotations
 
@@ -166,7 +167,7 @@ def _kernel_walk(n: qd.i32, x: qd.template(), ys: qd.template(), same: qd.i32, h
             k -= same
         if qd.static(mode > 0):
             # the slots written become neighbour indices with their gradient factors
-            # (and the density summed over them, in list order, as pressure/density.py's plain pass does)
+            # (and the density summed over them, in list order)
             acc = rho[i]
             if same:
                 acc = m[i] * w(0.0, h)

@@ -15,7 +15,7 @@ class NeighborSearch:
 
     def update(self, fluid, boundary, rho0: float):
         """Re-sort the fluid by cell every sort_interval steps, then rebuild both lists, which also sum the
-        fluid's densities rho and volumes V = m / rho (the plain pass: pressure/density.py)."""
+        fluid's densities rho and volumes V = m / rho."""
         n = fluid.n
         self.grid.build(n, fluid["x"])
         if self.steps % self.sort_interval == 0:

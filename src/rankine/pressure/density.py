@@ -1,8 +1,9 @@
 """The SPH terms every pressure solver shares, with Akinci boundary contributions [AIA+12]:
 
-* density summation   rho_i = sum_j m_j W_ij (self term included) + sum_b rho0 V_b W_ib   [AIA+12 eq. 6],
-  and the particle volume V_i = m_i / rho_i that the later passes of the step read;
-* its rate of change  D rho_i/Dt = sum_j m_j (v_i - v_j).gradW_ij + sum_b rho0 V_b (v_i - v_b).gradW_ib;
+* (the density summation rho_i = sum_j m_j W_ij (self term included) + sum_b rho0 V_b W_ib [AIA+12 eq. 6]
+  and the particle volume V_i = m_i / rho_i are summed by the neighbour lists' walks as they build,
+  neighbors/grid.py);
+* the density's rate of change  D rho_i/Dt = sum_j m_j (v_i - v_j).gradW_ij + sum_b rho0 V_b (v_i - v_b).gradW_ib;
 The gradient passes form gradW from the factors the neighbour lists stored at this step's positions.
 * the symmetric pressure acceleration on kappa = p / rho^2,
   a_i = -sum_j m_j (kappa_i + kappa_j) gradW_ij - sum_b rho0 V_b kappa_i gradW_ib
@@ -12,34 +13,7 @@ from __future__ import annotations
 
 import quadrants as qd
 
-from ..kernels.cubic_spline import w
 from ..neighbors.grid import PairFactor, PairIndex
-
-
-@qd.kernel
-def _kernel_density(n: qd.i32, x: qd.template(), m: qd.template(), nbr: PairIndex, off: qd.template(),
-                    xb: qd.template(), vol: qd.template(), nbrb: PairIndex, offb: qd.template(),
-                    h: qd.f32, rho0: qd.f32, rho: qd.template(), vol_f: qd.template()):
-    for i in range(n):
-        xi = x[i]
-        s = m[i] * w(0.0, h)
-        for k in range(off[i][0], off[i][1]):
-            j = nbr[k]
-            s += m[j] * w((xi - x[j]).norm(), h)
-        for k in range(offb[i][0], offb[i][1]):
-            b = nbrb[k]
-            s += rho0 * vol[b] * w((xi - xb[b]).norm(), h)
-        rho[i] = s
-        vol_f[i] = m[i] / s
-
-
-def compute_density(sim):
-    """rho and V over the current lists: the plain pass. A step does not call it: the lists' walks sum the
-    same terms in the same order as they build (neighbors/grid.py), bit for bit the same
-    (tests/unit/test_pressure_passes.py)."""
-    f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
-    _kernel_density(f.n, f["x"], f["m"], nb.ff.nbr, nb.ff.span, b["x"], b["volume"], nb.fb.nbr, nb.fb.span,
-                    sim.h, sim.rho0, f["rho"], f["V"])
 
 
 @qd.func

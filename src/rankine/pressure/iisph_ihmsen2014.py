@@ -94,9 +94,8 @@ def _kernel_dij_p(n: qd.i32, x: qd.template(), m: qd.template(), nbr: PairIndex,
 def _kernel_jacobi(n: qd.i32, x: qd.template(), m: qd.template(), nbr: PairIndex, off: qd.template(),
                    fw: PairFactor, xb: qd.template(), vol: qd.template(), nbrb: PairIndex, offb: qd.template(),
                    fwb: PairFactor, rho0: qd.f32, dt: qd.f32, rho: qd.template(), dii: qd.template(),
-                   aii: qd.template(),
-                   rho_adv: qd.template(), dij_p: qd.template(), p: qd.template(), p_next: qd.template(),
-                   omega: qd.f32) -> qd.types.vector(2, qd.i64):
+                   aii: qd.template(), rho_adv: qd.template(), dij_p: qd.template(), p: qd.template(),
+                   p_next: qd.template(), omega: qd.f32) -> qd.types.vector(2, qd.i64):
     # returns (sum e_i, max e_i) of the residuals in fixed point (kernels/reduce.py)
     dt2 = dt * dt
     err = qd.i64(0)
