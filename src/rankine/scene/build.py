@@ -29,6 +29,9 @@ WALL_OFFSET_RADII = 1.2
 # rest density. A wider clearance leaves voids along submerged obstacles that the hydrostatic head
 # collapses at sqrt(2 g depth) (measured: 2 m/s under a stick 0.5 m deep with a 2 r clearance).
 FLUID_CLEARANCE_RADII = 1.2
+# Bodies are sampled this many particle radii apart unless samplingSpacing says otherwise:
+# SPlisHSPlasH's Akinci boundaries are sampled at 1.5 r (RegularTriangleSampling, maxDistance 1.5 r).
+SAMPLING_SPACING_RADII = 1.5
 
 
 def available_memory() -> int:
@@ -143,18 +146,19 @@ def boundary_geometry(loaded: LoadedScene, r: float, budget: MemoryBudget | None
     budget = budget or MemoryBudget(loaded, r)
     pts, body, group, meshes = [], [], [], []
     for i, rb in enumerate(loaded.scene.RigidBodies):
+        spacing = rb.samplingSpacing or SAMPLING_SPACING_RADII * r
         v, f = body_mesh(loaded, i, rb)
         tri = v[f]
         area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum()
-        budget.add(area / (rb.samplingSpacing or r) ** 2, f"RigidBodies.{i}", BYTES_PER_SAMPLE, "boundary samples")
+        budget.add(area / spacing ** 2, f"RigidBodies.{i}", BYTES_PER_SAMPLE, "boundary samples")
         offset = rb.boundaryOffset if rb.boundaryOffset is not None else (
             WALL_OFFSET_RADII * r if (rb.isWall or rb.mapInvert) else 0.0)
         # walls hold fluid inside (solid outside: move out); obstacles hold it outside (move in)
         vs = offset_surface(v, f, offset if (rb.isWall or rb.mapInvert) else -offset)
-        p = sample_surface(vs, f, rb.samplingSpacing or r, rb.sampling)
+        p = sample_surface(vs, f, spacing, rb.sampling)
         if len(p) == 0:
             loaded.warnings.append(f"RigidBodies.{i} got no boundary samples: it is smaller than the sample spacing "
-                                   f"{rb.samplingSpacing or r:g} m, so the fluid will not feel it (lower particleRadius "
+                                   f"{spacing:g} m, so the fluid will not feel it (lower particleRadius "
                                    "or enlarge the body)")
         pts.append(p)
         body.append(np.full(len(p), i))
