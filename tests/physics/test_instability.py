@@ -1,6 +1,7 @@
 """Instability detection: a run that goes wrong stops with a message naming the step, the time, the
 quantity and the worst particle, a saved state and exit code 1; stats before it stay complete."""
 import csv
+import re
 
 import pytest
 
@@ -63,9 +64,12 @@ def test_blow_up_through_the_cli_saves_the_state_and_exits_1(tmp_path, capsys):
     assert [int(r["step"]) for r in rows] == list(range(1, len(rows) + 1))   # complete up to the failure
     import meshio
     assert len(meshio.read(out / "frames" / "particles_00000.vtu").points) > 0
-    # the last good state is the newest checkpoint, from before the failing step, named in the message
+    # stats.csv holds every step before the failing one; the last good state is the newest checkpoint,
+    # from before the failing step, named in the message
+    failed = int(re.search(r"simulation failed: step (\d+)", err).group(1))
+    assert len(rows) == failed - 1
     meta = checkpoint.newest(out)[2]
-    assert meta["step_count"] < len(rows) and f"checkpoint at t = {meta['t']:.6g} s" in err
+    assert meta["step_count"] < failed and f"checkpoint at t = {meta['t']:.6g} s" in err
 
 
 def test_a_run_stopped_by_a_limit_resumes_from_its_last_good_state_with_the_limit_changed(tmp_path, capsys):

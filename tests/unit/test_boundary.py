@@ -8,19 +8,24 @@ from rankine.geometry.mesh import offset_surface
 from rankine.geometry.sampling import sample_surface
 from rankine.geometry.triangles import box
 from rankine.kernels.cubic_spline import w_np
-from rankine.scene.build import WALL_OFFSET_RADII
+from rankine.scene.build import WALL_OFFSET_RADII, WALL_SPACING_RADII
 
 
-def test_flat_akinci_wall_replaces_one_missing_lattice_layer_at_2_2_r():
-    r = 1.0; h = 4 * r; d = 2 * r
-    g = np.arange(-12, 13)
-    def plane(s, z):
-        X, Y = np.meshgrid(g * s, g * s)
+@pytest.mark.parametrize("spacing", [1.0, WALL_SPACING_RADII])
+def test_flat_akinci_wall_replaces_one_missing_lattice_layer_at_2_2_r(spacing):
+    """At the samples' spacing r (obstacles) and 1.5 r (walls, as SPlisHSPlasH samples them), above a
+    sample and above the middle of a lattice cell."""
+    r = 1.0; h = 4 * r; d = 2 * r; s = spacing * r
+    g = np.arange(-16, 17)
+    def plane(a, z):
+        X, Y = np.meshgrid(g * a, g * a)
         return np.stack([X.ravel(), Y.ravel(), np.full(X.size, -z)], 1)
-    V = 1.0 / w_np(np.linalg.norm(plane(r, 0), axis=1), h).sum()       # [AIA+12] eq. 4, spacing r
-    boundary = 1000 * V * w_np(np.linalg.norm(plane(r, (1 + WALL_OFFSET_RADII) * r), axis=1), h).sum()
+    V = 1.0 / w_np(np.linalg.norm(plane(s, 0), axis=1), h).sum()       # [AIA+12] eq. 4
     missing_layer = 1000 * d ** 3 * w_np(np.linalg.norm(plane(d, d), axis=1), h).sum()
-    assert abs(boundary - missing_layer) / 1000 < 0.002
+    for shift in (0.0, 0.5):
+        samples = plane(s, (1 + WALL_OFFSET_RADII) * r) + [shift * s, shift * s, 0.0]
+        boundary = 1000 * V * w_np(np.linalg.norm(samples, axis=1), h).sum()
+        assert abs(boundary - missing_layer) / 1000 < 0.002
 
 
 def test_box_offset_and_sampling_cover_faces_edges_and_corners():

@@ -29,9 +29,12 @@ WALL_OFFSET_RADII = 1.2
 # rest density. A wider clearance leaves voids along submerged obstacles that the hydrostatic head
 # collapses at sqrt(2 g depth) (measured: 2 m/s under a stick 0.5 m deep with a 2 r clearance).
 FLUID_CLEARANCE_RADII = 1.2
-# Bodies are sampled this many particle radii apart unless samplingSpacing says otherwise:
-# SPlisHSPlasH's Akinci boundaries are sampled at 1.5 r (RegularTriangleSampling, maxDistance 1.5 r).
-SAMPLING_SPACING_RADII = 1.5
+# Walls (isWall / mapInvert) are sampled this many particle radii apart unless samplingSpacing says
+# otherwise, as SPlisHSPlasH samples its Akinci boundaries (maxDistance 1.5 r): on a flat wall the
+# boundary sum at 2.2 r is the same as at spacing r (within 0.1 % of rho0 at every lateral position,
+# tests/unit/test_boundary.py), with 2.2x fewer samples to walk. Obstacles keep spacing r: at 1.5 r the
+# gaps between the samples of a curved surface let the clearance rule below keep fluid 0.75 r from it.
+WALL_SPACING_RADII = 1.5
 
 
 def available_memory() -> int:
@@ -146,15 +149,16 @@ def boundary_geometry(loaded: LoadedScene, r: float, budget: MemoryBudget | None
     budget = budget or MemoryBudget(loaded, r)
     pts, body, group, meshes = [], [], [], []
     for i, rb in enumerate(loaded.scene.RigidBodies):
-        spacing = rb.samplingSpacing or SAMPLING_SPACING_RADII * r
+        wall = rb.isWall or rb.mapInvert
+        spacing = rb.samplingSpacing or (WALL_SPACING_RADII * r if wall else r)
         v, f = body_mesh(loaded, i, rb)
         tri = v[f]
         area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum()
         budget.add(area / spacing ** 2, f"RigidBodies.{i}", BYTES_PER_SAMPLE, "boundary samples")
         offset = rb.boundaryOffset if rb.boundaryOffset is not None else (
-            WALL_OFFSET_RADII * r if (rb.isWall or rb.mapInvert) else 0.0)
+            WALL_OFFSET_RADII * r if wall else 0.0)
         # walls hold fluid inside (solid outside: move out); obstacles hold it outside (move in)
-        vs = offset_surface(v, f, offset if (rb.isWall or rb.mapInvert) else -offset)
+        vs = offset_surface(v, f, offset if wall else -offset)
         p = sample_surface(vs, f, spacing, rb.sampling)
         if len(p) == 0:
             loaded.warnings.append(f"RigidBodies.{i} got no boundary samples: it is smaller than the sample spacing "
