@@ -2,7 +2,7 @@
 
 Usage: python benchmarks/bench_vs_splishsplash.py [--radii 0.01,0.0063] [--solvers dfsph,iisph]
            [--warmup 100] [--steps 100] [--repeat 1] [--max-error 0.05] [--rankine-max-error E]
-           [--rankine-mass-factor F]
+           [--rankine-mass-factor F] [--keep-awake rankine|both|none]
 
 Both run the same scene file (Akinci boundary particles, boundaryHandlingMethod 0; DFSPH
 (simulationMethod 4) or IISPH (3); fixed dt 2 ms; maxError 0.05 % (--max-error), maxErrorV 0.1 %, both in
@@ -21,7 +21,9 @@ timed step; rankine's solver-reported average of its last step is shown beside i
 rankine's import, scene build and first step (kernels from the on-disk cache of an earlier run).
 --rankine-mass-factor 0.8 gives rankine SPlisHSPlasH's particle mass (the like-for-like
 discretisation). SPlisHSPlasH is pysplishsplash 2.19 from PyPI; its import needs
-LD_PRELOAD=/lib/x86_64-linux-gnu/libGLdispatch.so.0.
+LD_PRELOAD=/lib/x86_64-linux-gnu/libGLdispatch.so.0. rankine holds its CPU wake-up latency request while
+it steps, as it does by default (backend.py; --keep-awake none turns it off, --keep-awake both gives
+SPlisHSPlasH the same request for its whole run); the footer says whether it could.
 """
 from __future__ import annotations
 
@@ -93,7 +95,7 @@ print("RESULT", json.dumps({"n": sim.fluid.n, "nb": sim.boundary.n, "ms": statis
       "max_error": float(sim.solver.p.maxError),
       "its": statistics.mean(its_d), "its_v": statistics.mean(its_v), "err": st["density_error_avg"],
       "build_s": build_s, "startup_s": startup_s, "err_measured": statistics.mean(errs),
-      "stages": {k: statistics.median(v) for k, v in stages.items()},
+      "stages": {k: statistics.median(v) for k, v in stages.items()}, "keep_awake": backend.keep_awake_status(),
       "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
 '''
 
@@ -103,6 +105,10 @@ import numpy as np
 import pysplishsplash as sph
 from pysplishsplash import Exec
 steps, warmup = int(sys.argv[2]), int(sys.argv[4])
+if os.environ.get("BENCH_KEEP_AWAKE") == "1":     # the request rankine makes while it steps, for the whole run
+    import struct
+    _fd = os.open("/dev/cpu_dma_latency", os.O_WRONLY)
+    os.write(_fd, struct.pack("i", 0))
 times, its_d, its_v, errs = [], [], [], []
 state = {"t": None, "k": 0}
 def cb():
@@ -182,10 +188,16 @@ def main():
     ap.add_argument("--repeat", type=int, default=1,
                     help="run each pair this many times, alternating rankine and SPlisHSPlasH, and report the median "
                          "of the runs' medians (this machine is shared: single runs vary by 20-30 %%)")
+    ap.add_argument("--keep-awake", choices=["rankine", "both", "none"], default="rankine",
+                    help="which code runs with a 0 us CPU wake-up latency request (backend.py): rankine (its "
+                         "default), both (SPlisHSPlasH holds it for its whole run) or none (RANKINE_KEEP_AWAKE=0)")
     a = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="rk_bench_"))
     shutil.copy(BOX, tmp / "UnitBox.obj")
     env = dict(os.environ, OMP_NUM_THREADS="2")
+    env_rk = dict(env, RANKINE_KEEP_AWAKE="0" if a.keep_awake == "none" else "1")
+    env_sp = dict(env, LD_PRELOAD="/lib/x86_64-linux-gnu/libGLdispatch.so.0",
+                  BENCH_KEEP_AWAKE="1" if a.keep_awake == "both" else "0")
     rows = []
     nan = float("nan")
     for solver in a.solvers.split(","):
@@ -202,9 +214,8 @@ def main():
                 frk.write_text(json.dumps(s, indent=1))
             rks, sps = [], []
             for _ in range(a.repeat):
-                rks.append(_run(RANKINE, [str(frk), str(a.steps), str(a.warmup)], env))
-                sps.append(_run(SPLISH, [str(f), str(a.steps), str(tmp / "out"), str(a.warmup)],
-                                dict(env, LD_PRELOAD="/lib/x86_64-linux-gnu/libGLdispatch.so.0")))
+                rks.append(_run(RANKINE, [str(frk), str(a.steps), str(a.warmup)], env_rk))
+                sps.append(_run(SPLISH, [str(f), str(a.steps), str(tmp / "out"), str(a.warmup)], env_sp))
                 print(f"# {solver} r={r}: rankine {rks[-1]}\n# {solver} r={r}: splishsplash {sps[-1]}", flush=True)
             rk, sp = _combine(rks), _combine(sps)
             rows.append((solver, r, rk, sp))
@@ -235,6 +246,9 @@ def main():
         print(f"\nrankine ran with maxError {a.rankine_max_error} % (SPlisHSPlasH with the scene's {a.max_error} %)")
     if a.rankine_mass_factor is not None:
         print(f"\nrankine ran with particleMassFactor {a.rankine_mass_factor} (SPlisHSPlasH's mass is 0.8 rho0 (2r)^3)")
+    awake = next((rk.get("keep_awake") for _, _, rk, _ in rows if rk.get("keep_awake")), "?")
+    print(f"\nCPU wake-up latency request: rankine {awake}; SPlisHSPlasH "
+          f"{'held for its whole run' if a.keep_awake == 'both' else 'none (its OpenMP threads spin between loops)'}")
     print(f"\n{a.warmup} warm-up steps, then {a.steps} timed steps; the measured density error is the mean over "
           "every 10th timed step")
     print(f"\nmachine: {os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}, OMP_NUM_THREADS=2 / quadrants 2 threads")

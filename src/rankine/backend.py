@@ -25,6 +25,9 @@ from __future__ import annotations
 import gc
 import heapq
 import os
+import struct
+import threading
+import time
 import weakref
 
 import quadrants as qd
@@ -82,8 +85,12 @@ class BackendError(RuntimeError):
     """The requested compute backend cannot be provided."""
 
 
-def init(arch: str = "cpu", threads: int | None = None, debug: bool = False) -> str:
-    """Initialise quadrants for ``arch`` ("cpu" or "cuda"); idempotent for the same arch."""
+def init(arch: str = "cpu", threads: int | None = None, debug: bool = False, keep_awake: bool | None = None) -> str:
+    """Initialise quadrants for ``arch`` ("cpu" or "cuda"); idempotent for the same arch. ``keep_awake``
+    (CPU only; default: on unless RANKINE_KEEP_AWAKE=0): hold a zero CPU wake-up latency request while
+    Simulations step (``stepping``)."""
+    if keep_awake is not None:
+        _awake.enabled = bool(keep_awake)
     if arch not in ARCHES:
         raise BackendError(f"unknown arch {arch!r}; choose one of {', '.join(ARCHES)}")
     if _state:
@@ -136,6 +143,106 @@ SERIAL_BELOW = 100_000
 def serial(n: int) -> bool:
     """Whether a light kernel over n elements runs on the calling thread (its ``serial`` template argument)."""
     return _state.get("arch") == "cpu" and n < SERIAL_BELOW
+
+
+# quadrants' thread pool puts its workers to sleep on a condition variable after every parallel loop
+# and wakes them for the next. Where an idle CPU halts and takes long to wake (a virtual machine's vCPU
+# above all: on this one cpuidle haltpoll never polls), the next loop often starts and ends on one
+# worker: the 30K dam break's kappa pass took 1.0 ms in half of its launches and 1.9 ms in the other
+# half, against 2.0 ms on one thread (benchmarks/bench_keep_awake.py). OpenMP, which SPlisHSPlasH
+# uses, spins between its parallel regions instead. So while a Simulation steps on the CPU, rankine
+# holds a Linux PM QoS request for a CPU wake-up latency of 0 us (/dev/cpu_dma_latency): idle CPUs then
+# poll instead of halting. It is dropped KEEP_AWAKE_IDLE_S after the last step ends (a script that
+# steps, then stops to look at the results, lets the CPUs sleep again) and by the kernel when the
+# process ends. Writing the device needs root or a udev rule; without access nothing changes and
+# ``keep_awake_status()`` says why.
+KEEP_AWAKE_DEVICE = "/dev/cpu_dma_latency"
+KEEP_AWAKE_IDLE_S = 0.5
+
+
+class _KeepAwake:
+    def __init__(self):
+        self.enabled = os.environ.get("RANKINE_KEEP_AWAKE", "1") != "0"
+        self.lock = threading.Lock()
+        self.fd: int | None = None
+        self.pid = os.getpid()
+        self.failed: str | None = None
+        self.busy = 0
+        self.last = 0.0
+        self.held_steps = 0
+
+    def _forked(self):
+        # a forked child shares the parent's request; it makes its own (the watcher thread is not copied)
+        if self.pid != os.getpid():
+            self.pid, self.fd, self.busy, self.failed = os.getpid(), None, 0, None
+
+    def begin(self):
+        if not self.enabled or _state.get("arch") != "cpu":
+            return
+        with self.lock:
+            self._forked()
+            self.busy += 1
+            if self.fd is None and self.failed is None:
+                try:
+                    fd = os.open(KEEP_AWAKE_DEVICE, os.O_WRONLY)
+                    os.write(fd, struct.pack("i", 0))
+                except OSError as exc:
+                    self.failed = f"{KEEP_AWAKE_DEVICE}: {exc.strerror}"
+                    return
+                self.fd = fd
+                threading.Thread(target=self._watch, name="rankine-keep-awake", daemon=True).start()
+            if self.fd is not None:
+                self.held_steps += 1
+
+    def end(self):
+        if not self.enabled or _state.get("arch") != "cpu":
+            return
+        with self.lock:
+            self.busy = max(self.busy - 1, 0)
+            self.last = time.monotonic()
+
+    def _watch(self):
+        while True:
+            time.sleep(KEEP_AWAKE_IDLE_S / 4)
+            with self.lock:
+                if self.fd is None or self.pid != os.getpid():
+                    return
+                if self.busy == 0 and time.monotonic() - self.last > KEEP_AWAKE_IDLE_S:
+                    self.release()
+                    return
+
+    def release(self):
+        if self.fd is not None:
+            os.close(self.fd)
+            self.fd = None
+
+    def status(self) -> str:
+        if _state.get("arch") != "cpu":
+            return "off (not the CPU backend)"
+        if not self.enabled:
+            return "off"
+        if self.failed:
+            return f"unavailable ({self.failed})"
+        return "held while stepping" if self.held_steps else "not requested yet"
+
+
+_awake = _KeepAwake()
+
+
+class stepping:
+    """Context of one simulation step: holds the CPU wake-up latency request (see above) on the CPU."""
+
+    def __enter__(self):
+        _awake.begin()
+
+    def __exit__(self, *exc):
+        _awake.end()
+
+
+def keep_awake_status() -> str:
+    """Whether the CPU wake-up latency request is in use: "held while stepping", "unavailable (why)",
+    "off", ..."""
+    return _awake.status()
 
 
 def arch() -> str | None:

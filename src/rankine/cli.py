@@ -1,8 +1,9 @@
 """Command line: thin; parses, calls the library, returns an exit code.
 
-  rankine run SCENE -o OUT [--until T] [--steps N] [--arch cpu|cuda] [--threads N]
+  rankine run SCENE -o OUT [--until T] [--steps N] [--arch cpu|cuda] [--threads N] [--no-keep-awake]
               [--set KEY=VALUE]... [--resume] [--force] [--quiet] [--no-preview]
-  rankine resume OUT [--until T] [--steps N] [--arch cpu|cuda] [--threads N] [--force] [--quiet] [--no-preview]
+  rankine resume OUT [--until T] [--steps N] [--arch cpu|cuda] [--threads N] [--no-keep-awake] [--force] [--quiet]
+                 [--no-preview]
   rankine surface OUT [--format ply|obj|vtk|vtu] [--frames A:B:S] [--smoothing-length L] [--cube-size C]
                   [--iso I] [--smoothing-iters N] [--quiet]
   rankine render OUT [--surface] [--color speed|vorticity|density] [--camera VIEW|X,Y,Z[:FX,FY,FZ]] [--fps N]
@@ -44,6 +45,10 @@ def _positive_int(text: str) -> int:
     return n
 
 
+KEEP_AWAKE_HELP = ("let idle CPUs sleep while stepping (by default rankine asks Linux for a 0 us CPU wake-up "
+                   "latency while it steps on the CPU, where it may: /dev/cpu_dma_latency)")
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="rankine", description="SPH fluid simulator with the Rankine-vortex turbulence refinement")
     sub = p.add_subparsers(dest="command", required=True)
@@ -54,6 +59,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--steps", type=int, help="number of steps to run")
     r.add_argument("--arch", choices=["cpu", "cuda"], default="cpu", help="compute backend (default cpu)")
     r.add_argument("--threads", type=_positive_int, default=None, help="CPU threads (default: all cores)")
+    r.add_argument("--no-keep-awake", action="store_true", help=KEEP_AWAKE_HELP)
     r.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scene key, e.g. Configuration.particleRadius=0.03 (repeatable)")
     r.add_argument("--resume", action="store_true", help="continue the run in OUT from its newest checkpoint")
@@ -68,6 +74,7 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--steps", type=int, help="number of further steps (default: to the run's own end)")
     c.add_argument("--arch", choices=["cpu", "cuda"], default="cpu", help="compute backend (default cpu)")
     c.add_argument("--threads", type=_positive_int, default=None, help="CPU threads (default: all cores)")
+    c.add_argument("--no-keep-awake", action="store_true", help=KEEP_AWAKE_HELP)
     c.add_argument("--force", action="store_true", help="resume even if the checkpoint's scene hash differs")
     c.add_argument("--quiet", action="store_true", help="no progress bar")
     c.add_argument("--no-preview", action="store_true", help="skip preview.png")
@@ -216,8 +223,11 @@ def _progress(a, until, steps, printed: int = 0):
 
 
 def _finish(sim, out, t0) -> int:
+    from . import backend
+
+    awake = "" if backend.arch() != "cpu" else f" (CPU wake-up latency request: {backend.keep_awake_status()})"
     print(f"rankine: {sim.step_count} steps to t = {sim.t:.4g} s, {sim.fluid.n} particles, "
-          f"{time.perf_counter() - t0:.1f} s wall; output in {out}")
+          f"{time.perf_counter() - t0:.1f} s wall{awake}; output in {out}")
     return 0
 
 
@@ -232,7 +242,7 @@ def _cmd_run(a) -> int:
     for w in loaded.warnings:
         print(f"rankine: warning: {w}", file=sys.stderr)
     check_output_dir(a.out, loaded, a.force, a.resume)
-    backend.init(a.arch, threads=a.threads)
+    backend.init(a.arch, threads=a.threads, keep_awake=not a.no_keep_awake)
     until, steps = (a.until, a.steps) if a.resume else end_condition(loaded, a.until, a.steps)
     t0 = time.perf_counter()
     stop = StopOnSignal()
@@ -249,7 +259,7 @@ def _cmd_resume(a) -> int:
     from .io.checkpoint import StopOnSignal
 
     _check_end(a)
-    backend.init(a.arch, threads=a.threads)
+    backend.init(a.arch, threads=a.threads, keep_awake=not a.no_keep_awake)
     t0 = time.perf_counter()
     stop = StopOnSignal()
     with _Signals(stop):

@@ -89,7 +89,8 @@ class Simulation:
     # -- stepping ------------------------------------------------------------------------------
     def step(self) -> dict:
         t0 = time.perf_counter()
-        ms = pipeline.step(self)
+        with backend.stepping():
+            ms = pipeline.step(self)
         total = (time.perf_counter() - t0) * 1e3
         ek, ep, (lx, ly, lz) = fluid_diagnostics(self)
         src = self.sources
