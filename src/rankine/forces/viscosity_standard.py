@@ -31,13 +31,13 @@ def _kernel_viscosity(n: qd.i32, x: qd.template(), v: qd.template(), vf: qd.temp
         for k in range(off[i][0], off[i][1]):
             j = nbr[k]
             d = xi - x[j]
-            acc += laplacian_term(vf[j], vi - v[j], d, fw[k] * d, eps)
+            acc += laplacian_term(vf[j] * fw[k], vi - v[j], d, eps)      # V_j gradW_ij = V_j fw x_ij
         accb = qd.Vector([0.0, 0.0, 0.0])
         if nu_b > 0.0:
             for k in range(offb[i][0], offb[i][1]):
                 b = nbrb[k]
                 d = xi - xb[b]
-                accb += laplacian_term(rho0 * vol[b] / rho[i], vi - vb[b], d, fwb[k] * d, eps)
+                accb += laplacian_term(rho0 * vol[b] / rho[i] * fwb[k], vi - vb[b], d, eps)
         a[i] += c * (nu * acc + nu_b * accb)
 
 

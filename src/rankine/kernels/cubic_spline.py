@@ -73,10 +73,11 @@ LAPLACIAN_EPS = 0.01
 
 
 @qd.func
-def laplacian_term(weight: qd.f32, a_ij, x_ij, grad, eps: qd.f32):
+def laplacian_term(weight_f: qd.f32, a_ij, x_ij, eps: qd.f32):
     """One pair's weight (a_ij . x_ij) / (|x_ij|^2 + eps) gradW_ij of Monaghan's first-derivative
-    Laplacian [Mon05] (eps = LAPLACIAN_EPS h^2; the caller multiplies the sum by 2 (d + 2))."""
-    return weight * a_ij.dot(x_ij) / (x_ij.dot(x_ij) + eps) * grad
+    Laplacian [Mon05], with gradW_ij = f x_ij and weight_f = weight f (eps = LAPLACIAN_EPS h^2; the
+    caller multiplies the sum by 2 (d + 2))."""
+    return weight_f * a_ij.dot(x_ij) / (x_ij.dot(x_ij) + eps) * x_ij
 
 
 def w_np(r, h):

@@ -91,7 +91,8 @@ def _kernel_induced_velocity(n: qd.i32, x: qd.template(), nbr: PairIndex, off: q
             r2 = qd.max(d.dot(d), 1.0e-30)
             # phi: (r_c / r)^2 outside the core, 1 inside it (with ``core``), 0 beyond the cut-off
             phi = qd.select(core != 0 and r2 <= rc2, 1.0, rc2 / r2)
-            u += qd.select(r2 < cut2, phi, 0.0) * (0.5 * dw[j]).cross(d)
+            u += qd.select(r2 < cut2, phi, 0.0) * dw[j].cross(d)
+        u *= 0.5                         # (delta_omega_j / 2) x x_ij, halved once (exact in floating point)
         du[i] = u
         e += qd.f64(m[i] * (v[i].dot(u) + 0.5 * u.dot(u)))
         v[i] += u

@@ -19,7 +19,7 @@ from __future__ import annotations
 import quadrants as qd
 
 from ..kernels.cubic_spline import LAPLACIAN_EPS, laplacian_term
-from ..neighbors.grid import PairFactor, PairIndex, pair_gradient
+from ..neighbors.grid import PairFactor, PairIndex
 from ..particles.container import FieldSpec
 
 DIM = 3
@@ -39,7 +39,7 @@ def curl(i, x, v, vol, nbr: qd.template(), off, fw: qd.template()):
     w = qd.Vector([0.0, 0.0, 0.0])
     for k in range(off[i][0], off[i][1]):
         j = nbr[k]
-        w += vol[j] * (vi - v[j]).cross(pair_gradient(xi, x, nbr, fw, k))
+        w += (vol[j] * fw[k]) * (vi - v[j]).cross(xi - x[j])      # V_j gradW_ij = V_j fw x_ij
     return w
 
 
@@ -77,18 +77,18 @@ def _kernel_dissipated(n: qd.i32, x: qd.template(), v: qd.template(), vol: qd.te
         xi = x[i]
         vi = v[i]
         wi = w_prev[i]
-        act = qd.Vector([0.0, 0.0, 0.0])
-        stretch = qd.Vector([0.0, 0.0, 0.0])    # (grad v) w_i, accumulated pair by pair
+        # G = sum_j V_j (v_i - v_j) (x) gradW_ij holds both velocity sums: the curl is its antisymmetric
+        # part, act = (G_yz - G_zy, G_zx - G_xz, G_xy - G_yx), and (grad v)_i w_i = -G w_i
+        G = qd.Matrix.zero(qd.f32, 3, 3)
         lap = qd.Vector([0.0, 0.0, 0.0])
         for k in range(off[i][0], off[i][1]):
             j = nbr[k]
             d = xi - x[j]
-            g = fw[k] * d
-            vj = vol[j]
-            act += vj * (vi - v[j]).cross(g)
-            # (v_j - v_i) (x) g applied to w_i is (v_j - v_i) (g . w_i)
-            stretch += vj * (v[j] - vi) * g.dot(wi)
-            lap += laplacian_term(vj, wi - w_prev[j], d, g, eps)
+            vf = vol[j] * fw[k]          # V_j gradW_ij = vf x_ij
+            G += ((vi - v[j]) * vf).outer_product(d)
+            lap += laplacian_term(vf, wi - w_prev[j], d, eps)
+        act = qd.Vector([G[1, 2] - G[2, 1], G[2, 0] - G[0, 2], G[0, 1] - G[1, 0]])
+        stretch = -(G @ wi)
         ideal = wi
         if eq2:
             ideal = wi + dt * (stretch + nu * c * lap)
