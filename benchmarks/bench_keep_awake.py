@@ -17,11 +17,8 @@ Needs write access to /dev/cpu_dma_latency (root); it says so and stops otherwis
 """
 from __future__ import annotations
 
-import argparse
-import json
 import statistics
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -30,7 +27,7 @@ import numpy as np
 from rankine import backend
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_vs_splishsplash import BOX, scene  # noqa: E402
+from bench_vs_splishsplash import ab_parser, build_dam_break  # noqa: E402
 
 
 
@@ -62,21 +59,13 @@ def _row(name, ts):
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--radius", type=float, default=0.01)
-    ap.add_argument("--solver", default="dfsph")
-    ap.add_argument("--warmup", type=int, default=100)
-    ap.add_argument("--steps", type=int, default=400)
+    ap = ab_parser()
     ap.add_argument("--launches", type=int, default=1000)
     ap.add_argument("--block", type=int, default=100,
                     help="launches (and steps / 5) per block of each setting (default 100; the cost of a setting "
                          "builds up: blocks of 10 launches hide most of the difference)")
     a = ap.parse_args()
-    backend.init("cpu", threads=2)
-    import rankine
-    path = Path(tempfile.mkdtemp()) / "dam_break.json"
-    path.write_text(json.dumps(scene(a.radius, str(BOX), a.solver)))
-    sim = rankine.build(str(path))
+    sim = build_dam_break(a.radius, a.solver)
     sim.step()
     if backend._awake.fd is None:
         print(f"the CPU wake-up latency request cannot be made here: {backend.keep_awake_status()}")

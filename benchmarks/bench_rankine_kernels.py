@@ -10,18 +10,15 @@ R5 (the curl of the refined velocity), the fresh-particle check, and the whole s
 """
 from __future__ import annotations
 
-import argparse
-import json
 import statistics
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 from rankine import backend
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_vs_splishsplash import BOX, scene  # noqa: E402
+from bench_vs_splishsplash import ab_parser, build_dam_break  # noqa: E402
 
 
 def _time(fn, launches):
@@ -34,19 +31,11 @@ def _time(fn, launches):
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--radius", type=float, default=0.0063)
-    ap.add_argument("--warmup", type=int, default=60)
+    ap = ab_parser(radius=0.0063, warmup=60)
     ap.add_argument("--launches", type=int, default=30)
     a = ap.parse_args()
-    backend.init("cpu", threads=2)
-    import rankine
     from rankine.turbulence.vorticity import compute_curl
-    s = scene(a.radius, str(BOX), "dfsph")
-    s["Materials"][0]["vorticityMethod"] = "rankine"
-    path = Path(tempfile.mkdtemp()) / "dam_break_rankine.json"
-    path.write_text(json.dumps(s))
-    sim = rankine.build(str(path))
+    sim = build_dam_break(a.radius, a.solver, vorticity="rankine")
     for _ in range(a.warmup):
         st = sim.step()
     model = sim.turbulence

@@ -14,32 +14,20 @@ each. Both settings give the same bits, so the run itself is the same either way
 """
 from __future__ import annotations
 
-import argparse
-import json
 import statistics
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 from rankine import backend
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_vs_splishsplash import BOX, scene  # noqa: E402
+from bench_vs_splishsplash import ab_parser, build_dam_break  # noqa: E402
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--radius", type=float, default=0.01)
-    ap.add_argument("--solver", default="dfsph")
-    ap.add_argument("--warmup", type=int, default=100)
-    ap.add_argument("--steps", type=int, default=400)
-    a = ap.parse_args()
-    backend.init("cpu", threads=2)
-    import rankine
-    path = Path(tempfile.mkdtemp()) / "dam_break.json"
-    path.write_text(json.dumps(scene(a.radius, str(BOX), a.solver)))
-    sim = rankine.build(str(path))
+    a = ab_parser().parse_args()
+    sim = build_dam_break(a.radius, a.solver)
     below = backend.SERIAL_BELOW
     for k in range(a.warmup):
         backend.SERIAL_BELOW = below if k % 2 else 0

@@ -64,6 +64,30 @@ def scene(r: float, box: str, solver: str, max_error: float = 0.05) -> dict:
     }
 
 
+def ab_parser(radius: float = 0.01, warmup: int = 100, steps: int = 400) -> argparse.ArgumentParser:
+    """The options of the one-process A/B scripts (bench_serial_ab.py, bench_keep_awake.py, ...)."""
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--radius", type=float, default=radius)
+    ap.add_argument("--solver", default="dfsph")
+    ap.add_argument("--warmup", type=int, default=warmup)
+    ap.add_argument("--steps", type=int, default=steps)
+    return ap
+
+
+def build_dam_break(r: float, solver: str, vorticity: str | None = None):
+    """This benchmark's dam break as a rankine Simulation in this process (CPU, 2 threads), with the
+    material's vorticityMethod if given."""
+    from rankine import backend
+    backend.init("cpu", threads=2)
+    import rankine
+    s = scene(r, str(BOX), solver)
+    if vorticity:
+        s["Materials"][0]["vorticityMethod"] = vorticity
+    path = Path(tempfile.mkdtemp()) / "dam_break.json"
+    path.write_text(json.dumps(s))
+    return rankine.build(str(path))
+
+
 RANKINE = r'''
 import time
 t_start = time.perf_counter()
