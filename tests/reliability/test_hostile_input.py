@@ -6,6 +6,7 @@ import contextlib
 import io
 import json
 import os
+import warnings
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -224,6 +225,25 @@ def test_an_obstacle_smaller_than_the_sample_spacing_runs(workdir):
                        "--force"])
     backend.reset()
     assert rc == 0 and "Traceback" not in err and "internal error" not in err, err
+
+
+@pytest.mark.parametrize("scale,rc_expected,expected", [
+    ([1e-200, 1e-200, 1.0], 0, "RigidBodies.0 got no boundary samples"),
+    ([1e308, 1.0, 1.0], 2, "RigidBodies.0: the particle count is not finite"),
+])
+def test_a_body_scaled_to_nothing_or_beyond_floats_is_named_without_numpy_warnings(scale, rc_expected, expected, workdir):
+    """Found by the fuzz: a body scaled to 1e-200 gave zero-length facet edges (numpy divided 0 by 0
+    while sampling them) and one scaled to 1e308 overflowed its area before the clean error."""
+    path = workdir / "scaled_body.json"
+    path.write_text(json.dumps({**BASE, "RigidBodies": [{"shape": "box", "translation": [0.3, 0.3, 0.3],
+                                                         "scale": scale, "isWall": True}]}))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        rc, err = run_cli(["run", str(path), "-o", str(workdir / "scaled"), "--steps", "1", "--quiet", "--no-preview",
+                           "--force"])
+    backend.reset()
+    assert rc == rc_expected and expected in err and "Traceback" not in err, err
+    assert not [w for w in caught if issubclass(w.category, RuntimeWarning)], [str(w.message) for w in caught]
 
 
 def test_broken_mesh_file_is_named(workdir):

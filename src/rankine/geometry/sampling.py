@@ -147,7 +147,10 @@ def _lattice_facets(vertices, faces, spacing: float, mode: str):
         uniq, counts = np.unique(sorted_edges(faces[g])[0], axis=0, return_counts=True)
         a, b = uniq[np.argmax(counts == 1)] if np.any(counts == 1) else uniq[0]
         e = vertices[b] - vertices[a]
-        u = e / np.linalg.norm(e)
+        length = np.linalg.norm(e)
+        if not length > 1e-100:               # a collapsed facet (a body scaled to nothing): no samples
+            continue
+        u = e / length
         v = np.cross(nrm, u)
         o = tri[0, 0]
         uv = np.stack([(tri - o) @ u, (tri - o) @ v], axis=-1)   # (t, 3, 2)

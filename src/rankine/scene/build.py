@@ -153,7 +153,8 @@ def boundary_geometry(loaded: LoadedScene, r: float, budget: MemoryBudget | None
         spacing = rb.samplingSpacing or (WALL_SPACING_RADII * r if wall else r)
         v, f = body_mesh(loaded, i, rb)
         tri = v[f]
-        area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum()
+        with np.errstate(over="ignore", invalid="ignore"):     # an absurd scale: budget.add names it
+            area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum()
         budget.add(area / spacing ** 2, f"RigidBodies.{i}", BYTES_PER_SAMPLE, "boundary samples")
         offset = rb.boundaryOffset if rb.boundaryOffset is not None else (
             WALL_OFFSET_RADII * r if wall else 0.0)
