@@ -89,10 +89,10 @@ def init(arch: str = "cpu", threads: int | None = None, debug: bool = False, kee
     """Initialise quadrants for ``arch`` ("cpu" or "cuda"); idempotent for the same arch. ``keep_awake``
     (CPU only; default: on unless RANKINE_KEEP_AWAKE=0): hold a zero CPU wake-up latency request while
     Simulations step (``stepping``)."""
-    if keep_awake is not None:
-        _awake.enabled = bool(keep_awake)
     if arch not in ARCHES:
         raise BackendError(f"unknown arch {arch!r}; choose one of {', '.join(ARCHES)}")
+    if keep_awake is not None:
+        _awake.enabled = bool(keep_awake)
     if _state:
         if _state["arch"] != arch:
             raise BackendError(
@@ -169,7 +169,10 @@ class _KeepAwake:
         self.failed: str | None = None
         self.busy = 0
         self.last = 0.0
-        self.held_steps = 0
+        self.held = False                # the request was made at least once
+
+    def _active(self) -> bool:
+        return self.enabled and _state.get("arch") == "cpu"
 
     def _forked(self):
         # a forked child shares the parent's request; it makes its own (the watcher thread is not copied)
@@ -177,7 +180,7 @@ class _KeepAwake:
             self.pid, self.fd, self.busy, self.failed = os.getpid(), None, 0, None
 
     def begin(self):
-        if not self.enabled or _state.get("arch") != "cpu":
+        if not self._active():
             return
         with self.lock:
             self._forked()
@@ -189,13 +192,11 @@ class _KeepAwake:
                 except OSError as exc:
                     self.failed = f"{KEEP_AWAKE_DEVICE}: {exc.strerror}"
                     return
-                self.fd = fd
+                self.fd, self.held = fd, True
                 threading.Thread(target=self._watch, name="rankine-keep-awake", daemon=True).start()
-            if self.fd is not None:
-                self.held_steps += 1
 
     def end(self):
-        if not self.enabled or _state.get("arch") != "cpu":
+        if not self._active():
             return
         with self.lock:
             self.busy = max(self.busy - 1, 0)
@@ -223,7 +224,7 @@ class _KeepAwake:
             return "off"
         if self.failed:
             return f"unavailable ({self.failed})"
-        return "held while stepping" if self.held_steps else "not requested yet"
+        return "held while stepping" if self.held else "not requested yet"
 
 
 _awake = _KeepAwake()
