@@ -6,7 +6,7 @@ Usage:
   python benchmarks/bench_turbulence.py curves [--radius 0.0063] [--until 1.0] [--out benchmarks/curves]
 
 The scene is the dam break of bench_vs_splishsplash.py (DFSPH, Akinci boundaries, fixed dt 2 ms,
-maxError 0.05 %, standard viscosity 0.01); r = 0.0063 m gives 115K fluid particles. Models:
+maxError 0.05 %, standard viscosity 0.01); r = 0.0063 m gives 113K fluid particles. Models:
 none, rankine (Wang et al. 2020, defaults: beta 0.6, nu 0.05), micropolar (Bender et al. 2017,
 SPlisHSPlasH defaults), vorticity_confinement (epsilon 0.01), vorticity_refinement (Liu et al.
 2021, coefficient 1, nu 0.05). Each run is its own subprocess with 2 threads.
@@ -159,7 +159,7 @@ def main():
     ap.add_argument("--radius", type=float, default=0.0063)
     ap.add_argument("--steps", type=int, default=60, help="cost: timed steps, after the warm-up")
     ap.add_argument("--warmup", type=int, default=100,
-                    help="cost: untimed steps first (SPlisHSPlasH's 0.8-mass fluid contracts for about 0.1 s)")
+                    help="cost: untimed steps first (0.2 s of the column's collapse)")
     ap.add_argument("--until", type=float, default=1.0)
     ap.add_argument("--out", default=str(HERE / "curves"))
     ap.add_argument("--models", default=",".join(MODELS), help="cost: the models to time (none must be among them)")

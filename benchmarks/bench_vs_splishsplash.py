@@ -7,20 +7,23 @@ Usage: python benchmarks/bench_vs_splishsplash.py [--radii 0.01,0.0063] [--solve
 Both run the same scene file (Akinci boundary particles, boundaryHandlingMethod 0; DFSPH
 (simulationMethod 4) or IISPH (3); fixed dt 2 ms; maxError 0.05 % (--max-error), maxErrorV 0.1 %, both in
 the solver's block, the only place pysplishsplash 2.19 reads them from; standard
-viscosity 0.01) in their own subprocess with 2 threads. Both first run --warmup steps untimed:
-SPlisHSPlasH gives every particle 0.8 rho0 (2r)^3 of mass, so its fluid starts 20 % under-dense and
-contracts for about 0.1 s, during which its solver has nearly nothing to do (at its default 0.01 %:
-4.3 iterations a step at 30K in steps 5-60 against 59 in steps 100-200). Then over the --steps timed steps: ms per step
+viscosity 0.01) in their own subprocess with 2 threads. The fluid block is inset from the walls
+(fluid_block: SPlisHSPlasH's layers 3r from its wall samples, where it starts at rest; rankine starts at
+rest either way), and the table shows that both did: the fastest particle after the first step (g dt =
+0.0196 m/s at rest) and the particles more than 2r outside the tank at the end (past both codes' wall
+samples, which lie within 1.2 r of the surface). Both first run --warmup steps
+untimed (0.2 s of the column's collapse), then over the --steps timed steps: ms per step
 (median; rankine's is the wall time of the whole Simulation.step call, stats included; with
---repeat, the median over alternating runs), ratio, the ratio per particle (SPlisHSPlasH fills the
-same block with one particle fewer per axis), iterations per step of the density and of the
+--repeat, the median over alternating runs), ratio, the ratio per particle (the two codes fill the
+block with slightly different lattices), iterations per step of the density and of the
 divergence solve (each code's own count of error evaluations), the density error and rankine's
 stage breakdown. The density error is measured the same way in both, from the particles' SPH
 densities: the mean of max(rho - rho0, 0) in % of rho0 ("measured"), averaged over every 10th
 timed step; rankine's solver-reported average of its last step is shown beside it. Start-up is
 rankine's import, scene build and first step (kernels from the on-disk cache of an earlier run).
---rankine-mass-factor 0.8 gives rankine SPlisHSPlasH's particle mass (the like-for-like
-discretisation). SPlisHSPlasH is pysplishsplash 2.19 from PyPI; its import needs
+Both codes give a fluid particle the mass rho0 (2r)^3 (pysplishsplash 2.19's FluidModel.getMass reads
+back 1.000 rho0 (2r)^3 for a fluid block; the 0.8 in its FluidModel::initMasses source is not applied to
+blocks); --rankine-mass-factor changes rankine's. SPlisHSPlasH is pysplishsplash 2.19 from PyPI; its import needs
 LD_PRELOAD=/lib/x86_64-linux-gnu/libGLdispatch.so.0. rankine holds its CPU wake-up latency request while
 it steps, as it does by default (backend.py; --keep-awake none turns it off, --keep-awake both gives
 SPlisHSPlasH the same request for its whole run); the footer says whether it could.
@@ -29,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import shutil
 import statistics
@@ -43,6 +47,36 @@ BOX = ROOT / "src" / "rankine" / "scenes" / "models" / "UnitBox.obj"
 
 
 SOLVER_IDS = {"dfsph": 4, "iisph": 3, "wcsph": 0}
+
+
+TANK = (1.6, 1.0, 0.6)      # the box's inside [m]: x from 0 (the fluid's wall) to 1.6, y from the floor, z between walls
+WALL_GAP_RADII = 3.0        # SPlisHSPlasH's fluid layers this far from its wall samples start at rest
+
+
+def fluid_block(r: float) -> dict:
+    """The dam's block [0, 0.5] x [0, 0.8] x [0, 0.6] m, inset from the walls as SPlisHSPlasH needs.
+
+    SPlisHSPlasH (pysplishsplash 2.19) fills a block with layers start + 2r (i + 1), i < round(L / 2r) - 1, and
+    samples its walls on the mesh surface. Measured there at the start of the 30K dam break: with the block on
+    the walls (layers 2r from them) the first step's density error is 0.8 % and the fluid then expands, its
+    median density 12 % under rho0 at step 50; with layers 3r from the walls it starts at rest (0.00 %, fastest
+    particle g dt after one step). At r = 6.3 mm the block on the walls also left its last z layer 1.24 r from
+    the far wall: fastest particle 9 m/s after one step, 80 particles out of the box by step 140. So the block
+    starts r inside the wall at x = 0 and the floor (layers 3r from them, the last layers at least r inside
+    x = 0.5 and y = 0.8), and its z extent holds a whole number of layers centred between the z walls, each
+    at least 3r from them. rankine centres its own lattice in the block and keeps
+    its wall samples 1.2 r behind the surface; it starts at rest either way."""
+    d, gap = 2 * r, WALL_GAP_RADII * r
+
+    def axis(lo: float, hi: float, free_hi: bool) -> tuple[float, float]:
+        # SPlisHSPlasH's layers at lo + gap + 2r k inside [lo, hi], the last at least r (free side) or gap (wall)
+        # short of hi, centred between two walls; start and end a whole number of layers apart (no rounding)
+        n = math.floor((hi - lo - gap - (r if free_hi else gap)) / d + 1e-9) + 1
+        first = lo + gap if free_hi else (lo + hi - (n - 1) * d) / 2
+        return first - d, first + n * d
+
+    (x0, x1), (y0, y1), (z0, z1) = axis(0.0, 0.5, True), axis(0.0, 0.8, True), axis(0.0, TANK[2], False)
+    return {"denseMode": 0, "start": [x0, y0, z0], "end": [x1, y1, z1]}
 
 
 def scene(r: float, box: str, solver: str, max_error: float = 0.05) -> dict:
@@ -60,7 +94,7 @@ def scene(r: float, box: str, solver: str, max_error: float = 0.05) -> dict:
         "Materials": [{"id": "Fluid", "density0": 1000, "viscosityMethod": 1, "viscosity": 0.01}],
         "RigidBodies": [{"geometryFile": box, "translation": [0.8, 0.5, 0.3], "scale": [1.6, 1.0, 0.6],
                          "isDynamic": False, "isWall": True, "mapInvert": True}],
-        "FluidBlocks": [{"denseMode": 0, "start": [0.0, 0.0, 0.0], "end": [0.5, 0.8, 0.6]}],
+        "FluidBlocks": [fluid_block(r)],
     }
 
 
@@ -88,6 +122,16 @@ def build_dam_break(r: float, solver: str, vorticity: str | None = None):
     return rankine.build(str(path))
 
 
+HEALTH = r'''
+def tank(path):    # the tank's inside, widened by 2r: past both codes' wall samples (within 1.2 r of the surface)
+    sc = json.load(open(path))
+    rb, r = sc["RigidBodies"][0], sc["Configuration"]["particleRadius"]
+    c, e = np.array(rb["translation"]), np.array(rb["scale"]) / 2 + 2 * r
+    return c - e, c + e
+def escaped(x, box):
+    return int(((x < box[0]) | (x > box[1])).any(axis=1).sum())
+'''
+
 RANKINE = r'''
 import time
 t_start = time.perf_counter()
@@ -96,6 +140,8 @@ import numpy as np
 import rankine
 from rankine import backend
 backend.init("cpu", threads=2)
+HEALTH
+box = tank(sys.argv[1])
 t0 = time.perf_counter()
 sim = rankine.build(sys.argv[1])
 build_s = time.perf_counter() - t0
@@ -107,6 +153,7 @@ for k in range(warmup + steps):
     wall = (time.perf_counter() - t0) * 1e3
     if k == 0:
         startup_s = time.perf_counter() - t_start     # import + build + first step (kernels from the cache)
+        kick = float(np.linalg.norm(sim.velocities(), axis=1).max())
     if k >= warmup:
         ms.append(wall); its_d.append(st["pressure_iterations"]); its_v.append(st["divergence_iterations"])
         for key, v in st.items():
@@ -120,14 +167,17 @@ print("RESULT", json.dumps({"n": sim.fluid.n, "nb": sim.boundary.n, "ms": statis
       "its": statistics.mean(its_d), "its_v": statistics.mean(its_v), "err": st["density_error_avg"],
       "build_s": build_s, "startup_s": startup_s, "err_measured": statistics.mean(errs),
       "stages": {k: statistics.median(v) for k, v in stages.items()}, "keep_awake": backend.keep_awake_status(),
+      "kick": kick, "escaped": escaped(sim.positions(), box),
       "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
-'''
+'''.replace("HEALTH", HEALTH)
 
 SPLISH = r'''
 import json, os, sys, time, statistics, resource
 import numpy as np
 import pysplishsplash as sph
 from pysplishsplash import Exec
+HEALTH
+box = tank(sys.argv[1])
 steps, warmup = int(sys.argv[2]), int(sys.argv[4])
 if os.environ.get("BENCH_KEEP_AWAKE") == "1":     # the request rankine makes while it steps, for the whole run
     import struct
@@ -138,6 +188,9 @@ state = {"t": None, "k": 0}
 def cb():
     now = time.perf_counter()
     state["k"] += 1
+    if state["k"] == 1:
+        fm = sph.Simulation.getCurrent().getFluidModel(0)
+        state["kick"] = max(float(np.linalg.norm(fm.getVelocity(i))) for i in range(fm.numActiveParticles()))
     if state["k"] > warmup:                       # the step that just ended is in the timed window
         times.append((now - state["t"]) * 1e3)
         ts = sph.Simulation.getCurrent().getTimeStep()
@@ -159,6 +212,8 @@ def cb():
         print("RESULT", json.dumps({"n": fm.numActiveParticles(), "nb": nb, "ms": statistics.median(times),
               "max_error": ts.getValueFloat(ts.MAX_ERROR),
               "err_measured": statistics.mean(errs), "its": statistics.mean(its_d), "its_v": statistics.mean(its_v),
+              "kick": state["kick"], "escaped": escaped(np.array([np.array(fm.getPosition(i)) for i in
+                                                                  range(fm.numActiveParticles())]), box),
               "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}), flush=True)
         os._exit(0)          # pysplishsplash 2.19 segfaults in its teardown here
     state["t"] = time.perf_counter()              # the error sampling above is not part of the next step
@@ -167,7 +222,7 @@ base.init(sceneFile=sys.argv[1], useGui=False, outputDir=sys.argv[3], stopAt=10.
 base.setTimeStepCB(cb)
 state["t"] = time.perf_counter()
 base.run()
-'''
+'''.replace("HEALTH", HEALTH)
 
 
 def _run(code, args, env):
@@ -198,8 +253,7 @@ def main():
     ap.add_argument("--radii", default="0.01,0.0063")
     ap.add_argument("--steps", type=int, default=100, help="timed steps, after the warm-up")
     ap.add_argument("--warmup", type=int, default=100,
-                    help="steps run before the timed window (default 100 = 0.2 s: SPlisHSPlasH's 0.8 rho0 (2r)^3 "
-                         "particles start 20 %% under-dense and need no pressure while they contract)")
+                    help="steps run before the timed window (default 100 = 0.2 s, the column's first collapse)")
     ap.add_argument("--solvers", default="dfsph,iisph")
     ap.add_argument("--max-error", type=float, default=0.05,
                     help="the scene's maxError [%%] for both codes (default 0.05; 0.01 is both codes' default)")
@@ -207,8 +261,8 @@ def main():
                     help="run rankine with this maxError [%%] instead of --max-error (to compare at the same "
                          "measured density error; the table says so)")
     ap.add_argument("--rankine-mass-factor", type=float, default=None,
-                    help="run rankine with this Configuration.particleMassFactor (0.8 is SPlisHSPlasH's particle "
-                         "mass; rankine's default 1 puts the lattice at rest density)")
+                    help="run rankine with this Configuration.particleMassFactor (default 1: the 2r lattice at rest "
+                         "density, as SPlisHSPlasH's fluid blocks)")
     ap.add_argument("--repeat", type=int, default=1,
                     help="run each pair this many times, alternating rankine and SPlisHSPlasH, and report the median "
                          "of the runs' medians (this machine is shared: single runs vary by 20-30 %%)")
@@ -246,8 +300,9 @@ def main():
     print("\n| scene | fluid particles (rk / sph) | boundary samples (rk / sph) | solver | rankine ms/step | "
           "SPlisHSPlasH ms/step | ratio | ratio per particle | "
           "iterations/step density + divergence (rk / sph) | density err % measured (rk / sph) | rankine solver err % | RSS MB (rk / sph) | "
-          "rankine start-up s | maxError % run (rk / sph) |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "rankine start-up s | maxError % run (rk / sph) | fastest after step 1 m/s (rk / sph) | "
+          "through the walls at the end (rk / sph) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for solver, r, rk, sp in rows:
         ratio = rk.get("ms", nan) / sp["ms"] if "ms" in sp and "ms" in rk else nan
         per = ratio * sp.get("n", nan) / rk.get("n", nan) if rk.get("n") else nan
@@ -257,7 +312,8 @@ def main():
               f"{sp.get('its_v', nan):.1f} | "
               f"{rk.get('err_measured', nan):.3f} / {sp.get('err_measured', nan):.3f} | {rk.get('err', nan):.4f} | "
               f"{rk.get('rss_mb', 0):.0f} / {sp.get('rss_mb', 0):.0f} | {rk.get('startup_s', nan):.1f} | "
-              f"{rk.get('max_error', nan):.3g} / {sp.get('max_error', nan):.3g} |")
+              f"{rk.get('max_error', nan):.3g} / {sp.get('max_error', nan):.3g} | "
+              f"{rk.get('kick', nan):.3f} / {sp.get('kick', nan):.3f} | {rk.get('escaped')} / {sp.get('escaped')} |")
     for solver, r, rk, sp in rows:
         if "stages" in rk:
             print(f"\nrankine {solver} stages at r={r} (median ms): "
@@ -269,7 +325,7 @@ def main():
     if a.rankine_max_error is not None:
         print(f"\nrankine ran with maxError {a.rankine_max_error} % (SPlisHSPlasH with the scene's {a.max_error} %)")
     if a.rankine_mass_factor is not None:
-        print(f"\nrankine ran with particleMassFactor {a.rankine_mass_factor} (SPlisHSPlasH's mass is 0.8 rho0 (2r)^3)")
+        print(f"\nrankine ran with particleMassFactor {a.rankine_mass_factor} (SPlisHSPlasH's fluid blocks: rho0 (2r)^3)")
     awake = next((rk.get("keep_awake") for _, _, rk, _ in rows if rk.get("keep_awake")), "?")
     print(f"\nCPU wake-up latency request: rankine {awake}; SPlisHSPlasH "
           f"{'held for its whole run' if a.keep_awake == 'both' else 'none (its OpenMP threads spin between loops)'}")

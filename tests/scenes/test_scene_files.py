@@ -91,8 +91,8 @@ def test_wcsph_fixed_step_above_acoustic_limit_is_warned():
 
 
 def test_particle_mass_factor_scales_the_mass_and_the_lattice_density():
-    """particleMassFactor 0.8 is SPlisHSPlasH's particle mass: the 2r lattice (whose cubic-spline sum is
-    1 / (2r)^3 in the bulk) then starts at 0.8 rho0 instead of rho0."""
+    """particleMassFactor scales the particle mass: with 0.8 the 2r lattice (whose cubic-spline sum is
+    1 / (2r)^3 in the bulk) starts at 0.8 rho0 instead of rho0."""
     r, rho0 = 0.05, 1000.0
     scene = _with(FluidBlocks__0__end=[0.8, 0.8, 0.8], RigidBodies__0__scale=[1.6, 1.6, 1.6],
                   RigidBodies__0__translation=[0.4, 0.4, 0.4])

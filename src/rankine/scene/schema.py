@@ -79,7 +79,7 @@ class ConfigBlock(_Block):
     enablePLYExport: bool = Field(False, description="frames/particles_NNNNN.ply (rankine key)")
     density0: float | None = Field(None, gt=0, description="rest density [kg/m^3] (older files put it here)")
     sortInterval: int = Field(25, ge=1, description="re-sort particles by grid cell every N steps (rankine key)")
-    particleMassFactor: float = Field(1.0, gt=0, le=2, description="rankine key: particle mass = factor rho0 (2r)^3; 1 puts the 2r lattice at rest density, 0.8 is SPlisHSPlasH's mass (its fluid then contracts about 7 % per axis at the start)")
+    particleMassFactor: float = Field(1.0, gt=0, le=2, description="rankine key: particle mass = factor rho0 (2r)^3; 1 puts the 2r lattice at rest density, as SPlisHSPlasH's fluid blocks; below 1 the fluid starts under-dense and contracts")
     domain: list[Vec3] | None = Field(None, description="[[xmin,ymin,zmin],[xmax,ymax,zmax]] search domain [m] (rankine key; default: bounds of the scene + margin)")
     computeVorticity: bool = Field(False, description="rankine key: compute the SPH curl (frames: vorticity; stats: enstrophy) without a turbulence model")
     speedLimit: float | None = Field(None, ge=0, description="rankine key: stop when a particle is faster [m/s]; default 5x the fastest speed the scene drives (free fall over the domain height, emitters, bodies, initial velocities); 0 = off")
