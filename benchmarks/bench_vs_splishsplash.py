@@ -49,7 +49,7 @@ BOX = ROOT / "src" / "rankine" / "scenes" / "models" / "UnitBox.obj"
 SOLVER_IDS = {"dfsph": 4, "iisph": 3, "wcsph": 0}
 
 
-TANK = (1.6, 1.0, 0.6)      # the box's inside [m]: x from 0 (the fluid's wall) to 1.6, y from the floor, z between walls
+TANK = (1.6, 1.0, 0.6)      # the tank's inside [m], from the origin: the wall x = 0 behind the dam, the floor, two z walls
 WALL_GAP_RADII = 3.0        # SPlisHSPlasH's fluid layers this far from its wall samples start at rest
 
 
@@ -92,7 +92,7 @@ def scene(r: float, box: str, solver: str, max_error: float = 0.05) -> dict:
                           "boundaryHandlingMethod": 0, "gravitation": [0, -9.81, 0], "stopAt": 10.0,
                           solver.upper(): block, "dataExportFPS": 25, "enableVTKExport": False},
         "Materials": [{"id": "Fluid", "density0": 1000, "viscosityMethod": 1, "viscosity": 0.01}],
-        "RigidBodies": [{"geometryFile": box, "translation": [0.8, 0.5, 0.3], "scale": [1.6, 1.0, 0.6],
+        "RigidBodies": [{"geometryFile": box, "translation": [t / 2 for t in TANK], "scale": list(TANK),
                          "isDynamic": False, "isWall": True, "mapInvert": True}],
         "FluidBlocks": [fluid_block(r)],
     }
