@@ -3,7 +3,7 @@
 Usage:
   python benchmarks/bench_turbulence.py cost   [--radius 0.0063] [--warmup 100] [--steps 60] [--models none,rankine,...]
                                                [--no-splishsplash]
-  python benchmarks/bench_turbulence.py curves [--radius 0.0063] [--until 1.0] [--out benchmarks/curves]
+  python benchmarks/bench_turbulence.py curves [--radius 0.0063] [--until 1.0] [--out benchmarks/curves] [--models ...]
 
 The scene is the dam break of bench_vs_splishsplash.py (DFSPH, Akinci boundaries, fixed dt 2 ms,
 maxError 0.05 %, standard viscosity 0.01); r = 0.0063 m gives 113K fluid particles. Models:
@@ -18,7 +18,8 @@ is (ms with - ms without) / ms without, from the same run of this script.
 
 curves: kinetic energy, enstrophy (sum m |omega|^2, the SPH curl with V_j = m_j / rho_j; the
 baseline computes it with Configuration.computeVorticity) and the energy each model added, at
-every 0.1 s; a CSV per model and a PNG of both curves in --out.
+every 0.1 s; a CSV per model and a PNG of both curves in --out. A run the stability monitor stops (InstabilityError)
+keeps its rows up to then, and the table says where and why it stopped.
 """
 from __future__ import annotations
 
@@ -63,18 +64,23 @@ from rankine import backend
 backend.init("cpu", threads=2)
 sim = rankine.build(sys.argv[1])
 until, out = float(sys.argv[2]), sys.argv[3]
-rows, added = [], 0.0
+rows, added, stopped = [], 0.0, None
 next_t = 0.0
 while sim.t < until - 1e-9:
-    st = sim.step()
+    try:
+        st = sim.step()
+    except rankine.InstabilityError as e:         # keep the rows so far: where a model blows up is a result
+        stopped = str(e).split(";")[0]
+        break
     added += st["turbulence_energy"]
     if sim.t >= next_t - 1e-9:
         rows.append({"time": sim.t, "kinetic_energy": st["kinetic_energy"], "enstrophy": st["enstrophy"],
                      "added_energy": added, "step_ms": st["step_ms"]})
         next_t += 0.1
-with open(out, "w", newline="") as fh:
-    w = csv.DictWriter(fh, fieldnames=list(rows[0])); w.writeheader(); w.writerows(rows)
-print("RESULT", json.dumps({"rows": rows, "n": sim.fluid.n}))
+if rows:
+    with open(out, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0])); w.writeheader(); w.writerows(rows)
+print("RESULT", json.dumps({"rows": rows, "n": sim.fluid.n, "stopped": stopped}))
 '''
 
 
@@ -121,25 +127,27 @@ def curves(a, tmp, env):
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     results = {}
-    for model in MODELS:
+    models = a.models.split(",")
+    for model in models:
         res = _run(RANKINE_CURVES, [str(_scene_file(tmp, a.radius, model, False)), str(a.until),
                                     str(out / f"{model}.csv")], env)
         results[model] = res.get("rows", [])
-        print(f"# {model}: {len(results[model])} rows {res.get('error', '')}", flush=True)
-    times = [r["time"] for r in results["none"]]
+        why = f"; stopped: {res['stopped']}" if res.get("stopped") else res.get("error", "")
+        print(f"# {model}: {len(results[model])} rows {why}", flush=True)
+    times = [r["time"] for r in max(results.values(), key=len)]
     for key, unit in (("kinetic_energy", "J"), ("enstrophy", "kg/s^2"), ("added_energy", "J")):
-        print(f"\n{key} [{unit}] at t [s]")
-        print("| t | " + " | ".join(MODELS) + " |")
-        print("|---" * (len(MODELS) + 1) + "|")
+        print(f"\n{key} [{unit}] at t [s] (nan: the run had stopped)")
+        print("| t | " + " | ".join(models) + " |")
+        print("|---" * (len(models) + 1) + "|")
         for k, t in enumerate(times):
-            vals = [results[m][k][key] if k < len(results[m]) else float("nan") for m in MODELS]
+            vals = [results[m][k][key] if k < len(results[m]) else float("nan") for m in models]
             print(f"| {t:.2f} | " + " | ".join(f"{v:.4g}" for v in vals) + " |")
     try:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
         fig, axs = plt.subplots(1, 2, figsize=(11, 4))
-        for m in MODELS:
+        for m in models:
             t = [r["time"] for r in results[m]]
             axs[0].plot(t, [r["kinetic_energy"] for r in results[m]], label=m)
             axs[1].plot(t, [r["enstrophy"] for r in results[m]], label=m)
@@ -162,7 +170,7 @@ def main():
                     help="cost: untimed steps first (0.2 s of the column's collapse)")
     ap.add_argument("--until", type=float, default=1.0)
     ap.add_argument("--out", default=str(HERE / "curves"))
-    ap.add_argument("--models", default=",".join(MODELS), help="cost: the models to time (none must be among them)")
+    ap.add_argument("--models", default=",".join(MODELS), help="the models to run (cost: none must be among them)")
     ap.add_argument("--no-splishsplash", action="store_true", help="cost: rankine only")
     a = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="rk_turb_"))
