@@ -65,7 +65,10 @@ def fluid_block(r: float) -> dict:
     starts r inside the wall at x = 0 and the floor (layers 3r from them, the last layers at least r inside
     x = 0.5 and y = 0.8), and its z extent holds a whole number of layers centred between the z walls, each
     at least 3r from them. rankine centres its own lattice in the block and keeps
-    its wall samples 1.2 r behind the surface; it starts at rest either way."""
+    its wall samples 1.2 r behind the surface; it starts without a pressure kick either way. "At rest" is no
+    pressure kick, not contact: in both codes this block starts about 1.5 r above where it rests on the floor, drops
+    onto it in the first 0.05 s and jets up the back corners (fastest particle 4.4 / 4.3 m/s at step 35 at 115K;
+    results_2026-12-16_cpu2_turbulence_stop22.txt), long before the timed window."""
     d, gap = 2 * r, WALL_GAP_RADII * r
 
     def axis(lo: float, hi: float, free_hi: bool) -> tuple[float, float]:
