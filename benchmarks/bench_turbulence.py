@@ -58,7 +58,7 @@ print("RESULT", json.dumps({"n": sim.fluid.n, "ms": statistics.median(ms), "turb
 '''
 
 RANKINE_CURVES = r'''
-import json, sys, csv
+import json, os, sys, csv
 import rankine
 from rankine import backend
 backend.init("cpu", threads=2)
@@ -80,6 +80,8 @@ while sim.t < until - 1e-9:
 if rows:
     with open(out, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0])); w.writeheader(); w.writerows(rows)
+elif os.path.exists(out):                         # no stale CSV of an earlier run beside this run's results
+    os.remove(out)
 print("RESULT", json.dumps({"rows": rows, "n": sim.fluid.n, "stopped": stopped}))
 '''
 

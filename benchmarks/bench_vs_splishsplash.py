@@ -8,9 +8,9 @@ Both run the same scene file (Akinci boundary particles, boundaryHandlingMethod 
 (simulationMethod 4) or IISPH (3); fixed dt 2 ms; maxError 0.05 % (--max-error), maxErrorV 0.1 %, both in
 the solver's block, the only place pysplishsplash 2.19 reads them from; standard
 viscosity 0.01) in their own subprocess with 2 threads. The fluid block is inset from the walls
-(fluid_block: SPlisHSPlasH's layers 3r from its wall samples, where it starts at rest; rankine starts at
-rest either way), and the table shows that both did: the fastest particle after the first step (g dt =
-0.0196 m/s at rest) and the particles more than 2r outside the tank at the end (past both codes' wall
+(fluid_block: SPlisHSPlasH's layers 3r from its wall samples, where it starts without a pressure kick; rankine
+does either way; in both the block then drops about 1.5 r onto the floor), and the table shows that both did: the
+fastest particle after the first step (g dt = 0.0196 m/s when no pressure acts) and the particles more than 2r outside the tank at the end (past both codes' wall
 samples, which lie within 1.2 r of the surface). Both first run --warmup steps
 untimed (0.2 s of the column's collapse), then over the --steps timed steps: ms per step
 (median; rankine's is the wall time of the whole Simulation.step call, stats included; with
