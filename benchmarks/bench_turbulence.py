@@ -4,10 +4,15 @@ Usage:
   python benchmarks/bench_turbulence.py cost   [--radius 0.0063] [--warmup 100] [--steps 60] [--models none,rankine,...]
                                                [--no-splishsplash]
   python benchmarks/bench_turbulence.py curves [--radius 0.0063] [--until 1.0] [--out benchmarks/curves] [--models ...]
+                                               [--splishsplash]
+
+Models are named as the material's vorticityMethod, with block entries after '@' joined by '+'
+(rankine@beta=0.2, micropolar@vorticity=0.4), or a preset: rankine_literal (two-sided delta_omega,
+nu 0.05 in eq. 2 and r_c, no limits), vorticity_refinement_splishsplash (eq. 2 without its limit).
 
 The scene is the dam break of bench_vs_splishsplash.py (DFSPH, Akinci boundaries, fixed dt 2 ms,
 maxError 0.05 %, standard viscosity 0.01); r = 0.0063 m gives 113K fluid particles. Models:
-none, rankine (Wang et al. 2020, defaults: beta 0.6, nu 0.05), micropolar (Bender et al. 2017,
+none, rankine (Wang et al. 2020, defaults: beta 0.6), micropolar (Bender et al. 2017,
 SPlisHSPlasH defaults), vorticity_confinement (epsilon 0.01), vorticity_refinement (Liu et al.
 2021, coefficient 1, nu 0.05). Each run is its own subprocess with 2 threads.
 
@@ -39,6 +44,24 @@ from bench_vs_splishsplash import BOX, SPLISH, _run, scene  # noqa: E402
 
 MODELS = ["none", "rankine", "micropolar", "vorticity_confinement", "vorticity_refinement"]
 SPLISH_IDS = {"none": 0, "micropolar": 1, "vorticity_confinement": 2, "vorticity_refinement": 3}
+BLOCKS = {"rankine": "Wang et al. 2020", "micropolar": "Bender et al. 2017",
+          "vorticity_confinement": "Vorticity confinement", "vorticity_refinement": "Liu et al. 2021"}
+# the paper's method taken literally: two-sided delta_omega, one nu (0.05) in eq. 2 and r_c, no limits
+PRESETS = {"rankine_literal": ("rankine", {"deltaOmega": "signed", "idealViscosity": 0.05, "limitCoreRadius": False,
+                                            "limitDiffusion": False}),
+           "vorticity_refinement_splishsplash": ("vorticity_refinement", {"limitDiffusion": False})}
+
+
+def model_params(spec: str) -> tuple[str, dict]:
+    """'rankine', 'rankine@beta=0.2', 'micropolar@vorticity=0.4', or a preset: the method and its block's entries."""
+    if spec in PRESETS:
+        return PRESETS[spec][0], dict(PRESETS[spec][1])
+    method, _, rest = spec.partition("@")
+    params = {}
+    for item in filter(None, rest.split("+")):
+        k, _, v = item.partition("=")
+        params[k] = json.loads(v) if v[:1].isdigit() or v in ("true", "false") else v
+    return method, params
 
 RANKINE_COST = r'''
 import json, sys, statistics
@@ -86,16 +109,64 @@ print("RESULT", json.dumps({"rows": rows, "n": sim.fluid.n, "stopped": stopped})
 '''
 
 
+SPLISH_CURVES = r'''
+import json, os, sys
+import numpy as np
+from scipy.spatial import cKDTree
+import pysplishsplash as sph
+from pysplishsplash import Exec
+from rankine.kernels.cubic_spline import grad_w_np
+until, out = float(sys.argv[2]), sys.argv[3]
+sc = json.load(open(sys.argv[1]))
+h = 4 * sc["Configuration"]["particleRadius"]
+rows, state = [], {"next": 0.0}
+def sample(t):
+    fm = sph.Simulation.getCurrent().getFluidModel(0)
+    n = fm.numActiveParticles()
+    x = np.array([np.array(fm.getPosition(i)) for i in range(n)])
+    v = np.array([np.array(fm.getVelocity(i)) for i in range(n)])
+    rho = np.fromiter((fm.getDensity(i) for i in range(n)), float, n)
+    m = np.fromiter((fm.getMass(i) for i in range(n)), float, n)
+    pairs = cKDTree(x).query_pairs(h, output_type="ndarray")
+    I, J = np.concatenate([pairs[:, 0], pairs[:, 1]]), np.concatenate([pairs[:, 1], pairs[:, 0]])
+    d = x[I] - x[J]
+    keep = np.einsum("pa,pa->p", d, d) < h * h
+    I, J, d = I[keep], J[keep], d[keep]
+    c = (m[J] / rho[J])[:, None] * np.cross(v[I] - v[J], grad_w_np(d, h))      # the SPH curl, eq. 1
+    w = np.stack([np.bincount(I, c[:, k], n) for k in range(3)], 1)
+    rows.append({"time": t, "kinetic_energy": float(0.5 * m @ (v * v).sum(1)),
+                 "enstrophy": float(m @ (w * w).sum(1)), "added_energy": float("nan"), "step_ms": float("nan")})
+def cb():
+    t = sph.TimeManager.getCurrent().getTime()
+    if t >= state["next"] - 1e-9:
+        sample(t)
+        state["next"] += 0.1
+    if t >= until - 1e-9:
+        import csv
+        with open(out, "w", newline="") as fh:
+            wr = csv.DictWriter(fh, fieldnames=list(rows[0])); wr.writeheader(); wr.writerows(rows)
+        print("RESULT", json.dumps({"rows": rows, "n": len(rows), "stopped": None}), flush=True)
+        os._exit(0)          # pysplishsplash 2.19 segfaults in its teardown
+base = Exec.SimulatorBase()
+base.init(sceneFile=sys.argv[1], useGui=False, outputDir=sys.argv[4], stopAt=until + 0.01)
+base.setTimeStepCB(cb)
+base.run()
+'''
+
+
 def _scene_file(tmp: Path, r: float, model: str, splish: bool) -> Path:
     s = scene(r, str(tmp / "UnitBox.obj"), "dfsph")
     mat = s["Materials"][0]
+    method, params = model_params(model)
     if splish:
-        mat["vorticityMethod"] = SPLISH_IDS[model]
+        mat["vorticityMethod"] = SPLISH_IDS[method]
     else:
-        mat["vorticityMethod"] = model
-        if model == "none":
+        mat["vorticityMethod"] = method
+        if method == "none":
             s["Configuration"]["computeVorticity"] = True
-    f = tmp / f"dam_{'sph' if splish else 'rk'}_{model}_{r}.json"
+    if params:
+        mat[BLOCKS[method]] = params
+    f = tmp / f"dam_{'sph' if splish else 'rk'}_{model.replace('@', '_').replace('=', '')}_{r}.json"
     f.write_text(json.dumps(s, indent=1))
     return f
 
@@ -105,7 +176,7 @@ def cost(a, tmp, env):
     for model in a.models.split(","):
         rk = _run(RANKINE_COST, [str(_scene_file(tmp, a.radius, model, False)), str(a.steps), str(a.warmup)], env)
         sp = {}
-        if model in SPLISH_IDS and not a.no_splishsplash:
+        if model_params(model)[0] in SPLISH_IDS and not a.no_splishsplash:
             sp = _run(SPLISH, [str(_scene_file(tmp, a.radius, model, True)), str(a.steps), str(tmp / "out"), str(a.warmup)],
                       dict(env, LD_PRELOAD="/lib/x86_64-linux-gnu/libGLdispatch.so.0"))
         rows[model] = (rk, sp)
@@ -136,6 +207,17 @@ def curves(a, tmp, env):
         results[model] = res.get("rows", [])
         why = f"; stopped: {res['stopped']}" if res.get("stopped") else res.get("error", "")
         print(f"# {model}: {len(results[model])} rows {why}", flush=True)
+    if a.splishsplash:
+        for model in models:
+            if model_params(model)[0] not in SPLISH_IDS:
+                continue
+            name = f"splishsplash_{model}"
+            res = _run(SPLISH_CURVES, [str(_scene_file(tmp, a.radius, model, True)), str(a.until),
+                                       str(out / f"{name}.csv"), str(tmp / "out")],
+                       dict(env, LD_PRELOAD="/lib/x86_64-linux-gnu/libGLdispatch.so.0"))
+            results[name] = res.get("rows", [])
+            print(f"# {name}: {len(results[name])} rows {res.get('error', '')}", flush=True)
+    models = list(results)
     times = [r["time"] for r in max(results.values(), key=len)]
     for key, unit in (("kinetic_energy", "J"), ("enstrophy", "kg/s^2"), ("added_energy", "J")):
         print(f"\n{key} [{unit}] at t [s] (nan: the run had stopped)")
@@ -174,6 +256,8 @@ def main():
     ap.add_argument("--out", default=str(HERE / "curves"))
     ap.add_argument("--models", default=",".join(MODELS), help="the models to run (cost: none must be among them)")
     ap.add_argument("--no-splishsplash", action="store_true", help="cost: rankine only")
+    ap.add_argument("--splishsplash", action="store_true",
+                    help="curves: also SPlisHSPlasH 2.19's models on the same scene (its energy added is not known: nan)")
     a = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="rk_turb_"))
     shutil.copy(BOX, tmp / "UnitBox.obj")

@@ -12,7 +12,6 @@ from rankine import backend  # noqa: E402
 backend.init(os.environ.get("RANKINE_TEST_ARCH", "cpu"))
 
 DATA = Path(__file__).parent / "data"
-SHARED = Path(__file__).resolve().parents[2] / "shared"
 
 
 @pytest.fixture(autouse=True, scope="module")
@@ -27,11 +26,3 @@ def _fresh_backend():
 @pytest.fixture
 def data_dir():
     return DATA
-
-
-def shared_dir() -> Path:
-    """../shared beside the checkout (CI lays it out the same way)."""
-    for cand in (SHARED, Path(__file__).resolve().parents[1] / "shared"):
-        if cand.is_dir():
-            return cand
-    pytest.skip("shared/ validation data not found beside the checkout")

@@ -11,6 +11,7 @@ import json
 import shutil
 from pathlib import Path
 
+from .scene.splishsplash import methods_in_use
 from .io import checkpoint
 from .io.output import (atomic, frame_arrays, remove_frames_from, remove_partial, standard_writers,
                         truncate_stats, write_static)
@@ -139,7 +140,7 @@ def run_to_directory(scene, out, until=None, steps=None, callbacks=(), overrides
             steps = max(int(info["steps_target"]) - sim.step_count, 0)
     until, steps = end_condition(loaded, until, steps)
     run_info = {"format": RUN_FORMAT, "source": loaded.source, "base_dir": str(loaded.base_dir),
-                "scene": loaded.raw, "scene_hash": digest, "until": until,
+                "scene": loaded.raw, "scene_hash": digest, "methods": methods_in_use(loaded.scene), "until": until,
                 "steps_target": None if steps is None else sim.step_count + steps, "status": "running"}
     _write_run(out, run_info)
     cfg = sim.config

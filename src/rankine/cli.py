@@ -241,6 +241,10 @@ def _cmd_run(a) -> int:
     loaded = load_scene(a.scene, a.overrides)
     for w in loaded.warnings:
         print(f"rankine: warning: {w}", file=sys.stderr)
+    if not a.quiet:
+        from .scene.splishsplash import methods_in_use
+        print("rankine: methods: " + ", ".join(f"{k} {v}" for k, v in methods_in_use(loaded.scene).items()),
+              file=sys.stderr)
     check_output_dir(a.out, loaded, a.force, a.resume)
     backend.init(a.arch, threads=a.threads, keep_awake=not a.no_keep_awake)
     until, steps = (a.until, a.steps) if a.resume else end_condition(loaded, a.until, a.steps)

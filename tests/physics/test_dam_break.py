@@ -1,6 +1,6 @@
 """Martin & Moyce (1952) n^2 = 2 dam break: surge front against the experiment.
 
-Fair criteria of ../shared/validation/README.md: front = largest x of fluid near the bed; after one
+The data and the fair criteria: tests/data/validation/README.md. Front = largest x of fluid near the bed; after one
 global time shift |dT| <= 0.2, RMS relative error over 0.4 <= T <= 3.33 within 7 %, no point past
 12 %, never above the shallow-water bound Z <= 1 + 2T. Resolution: 12 particles across the column.
 The same criteria hold for every pressure solver: the surge is driven by gravity and limited by
@@ -11,7 +11,7 @@ import pytest
 
 import rankine
 
-from ..conftest import shared_dir
+from ..conftest import DATA
 
 A = 0.05715
 G = 9.81
@@ -31,7 +31,7 @@ def _front_history(r, solver):
 
 @pytest.mark.parametrize("solver", ["dfsph", "iisph", "wcsph"])
 def test_surge_front_matches_martin_moyce(solver):
-    path = shared_dir() / "validation" / "martin_moyce_1952_n2_2_a2p25in_surge_table.csv"
+    path = DATA / "validation" / "martin_moyce_1952_n2_2_a2p25in_surge_table.csv"      # missing data fail
     data = np.genfromtxt(path, delimiter=",", comments="#", skip_header=5)
     Te, Ze = data[:, 0], data[:, 1]
     T, Z = _front_history(A / 24, solver)

@@ -1,7 +1,7 @@
 """Hydrostatic tank with every pressure solver against p = rho0 g (H - y) after settling, and IISPH's
 convergence on the settled tank.
 
-Criteria from ../shared/validation/README.md and the core issue: the solver meets its stopping rule;
+Criteria (a hydrostatic tank after settling, as DFSPH and IISPH papers report it): the solver meets its stopping rule;
 pressure more than 2h from walls and surface within 5 % RMS of rho0 g (H - y); kinetic energy
 decayed; free surface steady. Each particle's pressure is averaged over a window at the end of the
 settled run. The profile (pressure averaged over horizontal layers one spacing thick) must match

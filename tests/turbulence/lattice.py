@@ -1,4 +1,4 @@
-"""A resting cubic lattice like ../shared/algorithm-checks (r = 0.025 m, d = 0.05 m, h = 0.1 m),
+"""A resting cubic lattice (r = 0.025 m, spacing d = 0.05 m, h = 0.1 m),
 16^3 particles centred on the origin, no walls, no gravity, and numpy helpers for pair sums."""
 import numpy as np
 

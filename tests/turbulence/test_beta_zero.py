@@ -1,4 +1,4 @@
-"""beta = 0 is bit-identical to the base solver (ALGORITHM.md section 3 and P3), with DFSPH and IISPH.
+"""beta = 0 is bit-identical to the base solver (r_c = 0 skips the refinement), with DFSPH and IISPH.
 
 Parallel float reductions (the solvers' error sums, the CFL maximum) and the counting sort's atomic
 slots make two runs with several threads differ in the last bits, so both runs go in one subprocess

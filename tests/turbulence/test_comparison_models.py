@@ -1,6 +1,6 @@
 """The comparison models on the 16^3 lattice of lattice.py: vorticity confinement's sign
-(ALGORITHM.md 9.2), the micropolar angular velocity relaxing to half the curl (9.1), the
-stream-function refinement's gain (9.3), and the angular-momentum diagnostic."""
+(docs/turbulence.md), the micropolar angular velocity relaxing to half the curl, the
+stream-function refinement's gain, and the angular-momentum diagnostic."""
 import numpy as np
 import pytest
 
@@ -17,7 +17,7 @@ def _lamb_oseen(x, gamma=1.0, sigma=0.15):
 
 @pytest.mark.parametrize("compat, expected", [(False, +6.666), (True, -6.666)])
 def test_confinement_spins_vortex_up_and_splishsplash_sign_damps_it(compat, expected):
-    """ALGORITHM.md [NUM]: mean a . v/|v| on the ring r ~ 0.12 m of a Lamb-Oseen tube, epsilon = 1."""
+    """An independent numpy check: mean a . v/|v| on the ring r ~ 0.12 m of a Lamb-Oseen tube, epsilon = 1."""
     sim = lattice_sim("vorticity_confinement", vorticity=1.0, splishsplashSign=compat)
     x = sim.positions()
     v = _lamb_oseen(x)
@@ -51,7 +51,7 @@ def test_micropolar_angular_velocity_relaxes_to_half_the_curl():
 
 def test_stream_function_refinement_gain():
     """The Liu 2021 velocity from a delta_omega blob (sigma = 2d): curl at the centre +0.362 of delta_omega
-    with coefficient 1 (ALGORITHM.md's 0.388 includes the r = h shell; the shared check made strict
+    with coefficient 1 (0.388 with the r = h shell included; the same numpy check made strict
     gives 0.362; see test_rankine_properties)."""
     from rankine.turbulence.vorticity import compute_curl
     from rankine.turbulence.vorticity_refinement_liu2021 import _kernel_stream

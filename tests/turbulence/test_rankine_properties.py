@@ -1,12 +1,14 @@
-"""Properties P1-P10 of ../shared/ALGORITHM.md section 8 on a 16^3 lattice (r = 0.025 m), against the
-expected values written there (measured there on a 24^3 lattice in float64; ours runs the float32
-kernels of the simulator).
+"""Properties P1-P10 of the refinement's operators on a 16^3 lattice (r = 0.025 m), against values
+measured with independent float64 numpy sums on a 24^3 lattice (ours runs the float32 kernels of the
+simulator): curl of a solid rotation (P1), the sign and size of the restoration (P2), linearity and
+r_c^2 scaling (P3), momentum of one vortex (P4), a uniform delta_omega (P5), rest (P6), near-zero
+divergence (P7), no stretching in planar flow and the Laplacian against the analytic one (P8, P9),
+the stored vorticity (P10), and the worst-mode gain behind the core-radius limit.
 
-One reference is corrected, and why: ALGORITHM.md's gains (P2's +0.41, section 6's 2.24 bound) were
-measured with scipy's query_pairs(h), which keeps pairs at r = h exactly, i.e. the 6 lattice
-neighbours at 2d along the axes (31.0 neighbours on average instead of 26). ALGORITHM.md A5 itself
-prescribes the strict 0 < r < h, which the simulator uses. The shared check_rankine.py restricted to
-r < h gives +0.352 for P2 (and a largest gain of 2.07 (r_c/d)^2 at sigma = 1.6 d instead of 2.24),
+One reference needs care: with scipy's query_pairs(h), which keeps pairs at r = h exactly (the 6
+lattice neighbours at 2d along the axes, 31.0 neighbours on average instead of 26), the blob's gain
+is +0.41; the simulator uses the strict 0 < r < h, and the same numpy check restricted to r < h gives
++0.352 for P2 (and a largest gain of 2.07 (r_c/d)^2 at sigma = 1.6 d instead of 2.24),
 so P2 asserts 0.352; P5's surface value 1.73e-2 is the same either way. Likewise P7: the divergence
 of delta_u is 0.35 % of |delta_u|/d with the r = h shell and 2.36 % without it (the same check,
 strict), still far below |delta_u|/d; P7 asserts < 3 %."""
@@ -40,7 +42,7 @@ def _blob(x, sigma=2 * D):
 
 def _induced(sim, model, dw, rc):
     _set(sim, "delta_omega", dw)
-    model.induced_velocity(sim, rc)
+    model.induced_velocity(sim, rc, capped=False)          # the operator R3 itself, no energy ledger
     return sim.fluid.numpy("delta_u").astype(np.float64)
 
 
@@ -50,7 +52,7 @@ def test_p1_curl_of_solid_rotation_is_twice_omega(lat):
     _set(sim, "v", v)
     compute_curl(sim, "v", "omega_prev")
     w = sim.fluid.numpy("omega_prev")[interior(pr.x)]
-    assert w[:, 2].mean() == pytest.approx(2.04, abs=0.02)          # ALGORITHM.md: 2.04 Omega_z (2 %)
+    assert w[:, 2].mean() == pytest.approx(2.04, abs=0.02)          # float64 numpy on 24^3: 2.04 Omega_z (2 %)
     assert np.abs(w[:, :2]).max() < 1e-4
 
 
@@ -96,7 +98,7 @@ def test_p4_one_vortex_conserves_momentum_inside_not_at_the_surface(lat):
     assert np.linalg.norm(np.cross(L, w)) < 1e-3 * np.linalg.norm(L) * np.linalg.norm(w)   # L parallel to dw
     assert L.dot(w) > 0
     P, _, _ = results["surface"]
-    # ALGORITHM.md: about 1e-3 kg m/s with m = 0.1 kg; ours m = 0.125 kg
+    # float64 numpy: about 1e-3 kg m/s with m = 0.1 kg; ours m = 0.125 kg
     assert 5e-4 < np.linalg.norm(P) < 5e-3
 
 
@@ -158,19 +160,21 @@ def test_p8_p9_planar_tube_no_stretching_and_laplacian_matches(lat):
     curl = pr.curl(v)
     dt = 0.01
     model.limit_diffusion = False          # the operator itself, not the stability limit
-    model.nu = 0.0
+    model.signed = True                    # delta_omega = ideal - actual, linear in the terms
+    model.nu_ideal = 0.0
     model.dissipated(sim, dt)
     stretch = (sim.fluid.numpy("delta_omega") - w + curl) / dt
     assert np.abs(stretch[inner]).max() < 1e-3 * (wz ** 2).max()        # 4.6e-17 of |w|^2 in float64
-    model.nu = 1.0
+    model.nu_ideal = 1.0
     model.dissipated(sim, dt)
     lap = (sim.fluid.numpy("delta_omega") - w + curl) / dt - stretch
-    model.nu = NU
+    model.nu_ideal = 0.0
+    model.signed = False
     model.limit_diffusion = True
     rr2 = pr.x[:, 0] ** 2 + pr.x[:, 1] ** 2
     lap_an = wz * (4 / sigma ** 2) * (rr2 / sigma ** 2 - 1)
     err = np.abs(lap[inner, 2] - lap_an[inner]).max() / np.abs(lap_an).max()
-    assert err < 0.40                                                   # 0.343 in ALGORITHM.md (24^3)
+    assert err < 0.40                                                   # 0.343 in float64 numpy (24^3)
 
 
 def test_p10_stored_vorticity_is_curl_of_refined_velocity(lat):
@@ -188,3 +192,27 @@ def test_p10_stored_vorticity_is_curl_of_refined_velocity(lat):
         model.dissipated(sim, dt)
         scale = np.abs(sim.fluid.numpy("omega_prev")).max()
         assert np.abs(sim.fluid.numpy("delta_omega")).max() < 2e-2 * scale * dt / 1e-3 + 1e-5 * scale
+
+
+def test_gain_bound_is_the_worst_lattice_mode(lat):
+    """The core-radius limit rests on the largest fraction G of a delta_omega mode that R3 puts back
+    into the SPH curl. Over solenoidal plane waves delta_omega = e cos(k . x), e perpendicular to k, the
+    largest G / (r_c/d)^2 on the lattice is at wavelength 4d = 2h along an axis: 4.42, twice the 2.24 of a
+    Gaussian blob that earlier versions used. GAIN_BOUND must be that value (the warning's numbers)."""
+    from rankine.turbulence.rankine_wang2020 import GAIN_BOUND
+
+    sim, model, pr = lat
+    inner = interior(pr.x, margin=3.0)
+    rc = 0.3 * D
+    gains = {}
+    for k_dir, e in (((1, 0, 0), (0, 0, 1)), ((1, 1, 0), (0, 0, 1)), ((1, 1, 1), (1, -1, 0))):
+        kd = np.array(k_dir, float) / np.linalg.norm(k_dir)
+        e = np.array(e, float) / np.linalg.norm(e)
+        for wavelength in (8.0, 5.33, 4.5, 4.0, 3.5, 3.2, 2.67):
+            phase = 2 * np.pi / (wavelength * D) * (pr.x @ kd)
+            dw = np.cos(phase)[:, None] * e[None, :]
+            c = pr.curl(_induced(sim, model, dw, rc))
+            gains[(k_dir, wavelength)] = (c[inner] * dw[inner]).sum() / (dw[inner] ** 2).sum() / (rc / D) ** 2
+    worst = max(gains, key=gains.get)
+    assert worst == ((1, 0, 0), 4.0), gains
+    assert gains[worst] == pytest.approx(GAIN_BOUND, rel=0.01)

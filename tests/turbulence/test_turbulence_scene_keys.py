@@ -59,6 +59,7 @@ def test_block_entry_wins_over_flat_key_and_defaults_are_the_papers():
     d = load_scene(_scene({"vorticityMethod": "rankine"})).scene.Materials[0].rankine
     assert (d.beta, d.kinematicViscosity, d.core, d.idealModel, d.limitCoreRadius, d.limitDiffusion) == \
         (0.6, 0.05, True, "eq2", True, True)
+    assert (d.deltaOmega, d.idealViscosity) == ("lost", "material")
 
 
 def test_dotted_block_names_can_be_overridden():
@@ -81,28 +82,40 @@ def test_bad_turbulence_keys_name_the_place(material, expected):
 
 
 def test_fine_resolution_defaults_are_limited_with_a_warning():
-    s = _scene({"vorticityMethod": "rankine"})
-    s["Configuration"].update(particleRadius=0.01, cflMaxTimeStepSize=0.005)    # ALGORITHM.md: bound ~2.5
+    s = _scene({"vorticityMethod": "rankine"})                  # standard viscosity 0.01 m^2/s (the default)
+    s["Configuration"].update(particleRadius=0.01, cflMaxTimeStepSize=0.005)
     ld = load_scene(s)
     w = [x for x in ld.warnings if "Wang et al. 2020" in x]
-    assert len(w) == 2 and "r_c is limited to" in w[0] and "limited to 0.00536 m^2/s" in w[1], w
-    sim = rankine.build(ld)
-    model = sim.turbulence
-    assert model.core_radius(0.005) == pytest.approx(0.02 * np.sqrt(0.5 / 2.24), rel=1e-6)
+    # r_c = 0.6 sqrt(4 1.25643 0.05 0.005) = 21.3 mm against d = 20 mm: largest gain 4.42 (21.3/20)^2 = 5.0
+    assert len(w) == 2 and "put back up to 5.0" in w[0] and "r_c is limited to 9.51 mm" in w[0], w
+    # eq. 2 with the material's nu = 0.01: nu dt / d^2 = 0.125 > 0.067
+    assert "nu dt / d^2 = 0.125" in w[1] and "limited to 0.00536 m^2/s" in w[1], w
+    model = rankine.build(ld).turbulence
+    assert model.core_radius(0.005) == pytest.approx(0.02 / np.sqrt(4.42), rel=1e-6)
     assert model.diffusion(0.005) == pytest.approx(0.067 * 0.02 ** 2 / 0.005, rel=1e-6)
-    assert model.diffusion(0.0005) == 0.05                                        # small dt: the paper's nu
-    s["Configuration"]["particleRadius"] = 0.025     # gain bound 0.41 at d = 0.05: r_c is the paper's
-    w = [x for x in load_scene(s).warnings if "Wang et al. 2020" in x]
-    assert len(w) == 1 and "explicit diffusion nu dt / d^2 = 0.1 " in w[0], w
-    s["Configuration"]["cflMaxTimeStepSize"] = 0.002                               # 0.04 d^2: nothing limited
+    assert model.diffusion(0.0005) == 0.01                        # small dt: the material's nu, unlimited
+    s["Configuration"]["particleRadius"] = 0.025     # d = 0.05: gain 0.80, nu dt / d^2 = 0.02, nothing limited
     assert not any("Wang et al. 2020" in x for x in load_scene(s).warnings)
+    s["Materials"][0]["Wang et al. 2020"] = {"beta": 1.0}              # gain 2.2 at dt 5 ms
+    w = [x for x in load_scene(s).warnings if "Wang et al. 2020" in x]
+    assert len(w) == 1 and "put back up to 2.22x" in w[0], w
+
+
+def test_ideal_viscosity_is_the_materials_unless_given():
+    for material, expected in [({"viscosityMethod": 1, "viscosity": 0.003}, 0.003), ({"viscosityMethod": 0}, 0.0),
+                               ({"viscosityMethod": "xsph", "viscosity": 0.1}, 0.0),
+                               ({"viscosity": 0.003, "Wang et al. 2020": {"idealViscosity": 0.02}}, 0.02)]:
+        sim = rankine.build(load_scene(_scene(dict({"vorticityMethod": "rankine"}, **material))))
+        assert sim.turbulence.nu_ideal == expected, material
+    with pytest.raises(SceneError, match="idealViscosity"):
+        load_scene(_scene({"vorticityMethod": "rankine", "Wang et al. 2020": {"idealViscosity": -1}}))
 
 
 def test_cli_run_writes_vorticity_frames_and_turbulence_stats(tmp_path):
     out = tmp_path / "run"
     rc = main(["run", "dam_break", "-o", str(out), "--steps", "6", "--quiet", "--no-preview",
                "--set", "Configuration.particleRadius=0.04", "--set", "Materials.0.vorticityMethod=\"rankine\"",
-               "--set", "Configuration.dataExportFPS=1000"])
+               "--set", "Configuration.dataExportFPS=1000", "--set", "FluidBlocks.0.initialAngularVelocity=[0,0,4]"])
     assert rc == 0
     import meshio
     frames = sorted((out / "frames").glob("*.vtu"))

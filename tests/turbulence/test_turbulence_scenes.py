@@ -1,5 +1,6 @@
-"""Scene-level checks S1-S3 of ../shared/ALGORITHM.md section 8 for the Rankine refinement and the
-three comparison models, and what they show about the paper's claims.
+"""Scene-level checks for the Rankine refinement and the three comparison models: S1 no energy added
+to a settled tank, S2 the inviscid vortex and the unsafe settings, S3 the energy added against each
+step's dissipation on a dam break (the paper's claims as such: test_paper_claims.py).
 
 Measured on this machine (the numbers the assertions are built around, so a change shows):
 * S1, settled tank (r = 0.02 m, 1,200 particles, 1.5 s): mean kinetic energy over the last 0.5 s.
@@ -110,22 +111,25 @@ def _vortex(beta):
     return _vortex_box(beta)
 
 
-def test_s2_decaying_vortex_energy_is_ordered_in_beta_and_never_rises_at_default():
-    ek = {b: _vortex(b)[0] for b in (0.0, 0.2, 0.4, 0.6)}
-    en = {b: _vortex(b)[1] for b in (0.0, 0.2, 0.4, 0.6)}
-    assert np.diff(ek[0.6]).max() <= 0.0, "kinetic energy rose in a step at beta 0.6"
-    # beta is a monotone control. Measured direction: more beta, faster decay (see module docstring)
-    finals = [ek[b][-1] for b in (0.0, 0.2, 0.4, 0.6)]
-    assert all(a > b for a, b in zip(finals, finals[1:])), finals
-    ens = [en[b][-1] for b in (0.0, 0.2, 0.4, 0.6)]
-    assert all(a > b for a, b in zip(ens, ens[1:])), ens
-    assert finals[-1] < 0.5 * finals[0]
+def test_s2_inviscid_vortex_is_warned_and_limit_energy_holds_it():
+    """Without viscosity nothing damps particle-scale motion: the energy SPH takes from the vortex stays
+    there, and giving the vortex its vorticity back adds energy (measured: 19.8 J -> 25.8 J in 0.6 s at
+    beta 0.6). The loader says so; limitEnergy (each neighbourhood gets back at most the mechanical
+    energy it lost) holds it to 20.5 J."""
+    ek, _, warn = _vortex(0.6)
+    assert any("has no viscosity" in w and "limitEnergy" in w for w in warn), warn
+    assert ek.max() > 1.1 * ek[0]
+    ek_lim, _, warn_lim = _vortex_box(params={"beta": 0.6, "limitEnergy": True})
+    assert not any("has no viscosity" in w for w in warn_lim), warn_lim
+    assert ek_lim.max() < 1.06 * ek_lim[0]
+    assert ek_lim[-1] > _vortex(0.0)[0][-1]                  # it still gives energy back
 
 
 def test_s2_unsafe_setting_is_warned_and_limited_by_default():
-    unsafe = {"beta": 1.0, "kinematicViscosity": 0.1}                 # gain bound 2.24 (r_c/d)^2 = 2.25
+    # the limit's stability role is the signed form's (it grows for gains above 2): tested with it
+    unsafe = {"beta": 1.0, "kinematicViscosity": 0.1, "deltaOmega": "signed"}   # largest gain 4.42 (r_c/d)^2 = 4.44
     ek_lim, _, warn_lim = _vortex_box(params=unsafe, T=0.3)
-    assert any("r_c is limited to" in w and "2.25x" in w for w in warn_lim), warn_lim
+    assert any("r_c is limited to" in w and "4.44x" in w for w in warn_lim), warn_lim
     assert np.isfinite(ek_lim).all() and ek_lim.max() <= ek_lim[0] * 1.01
     literal = dict(unsafe, limitCoreRadius=False)
     ek_lit, _, warn_lit = _vortex_box(params=literal, T=0.3, config={"speedLimit": 0})   # monitor off

@@ -82,7 +82,7 @@ def test_reuse_box_and_reserve():
 
 
 def test_emitted_particles_start_their_vorticity_history():
-    """ALGORITHM.md section 2: an emitted particle's omega_prev is the curl of its velocity at its
+    """An emitted particle's omega_prev is the curl of its velocity at its
     first refinement (not zero); the flag that says so is cleared after that step."""
     mat = {"vorticityMethod": "rankine", "Wang et al. 2020": {"beta": 0.6, "kinematicViscosity": 0.001}}
     sim, _ = jet({"type": 0, "width": 6, "height": 6, "velocity": 1.0}, t_end=0.2, material=mat)

@@ -15,7 +15,7 @@ def test_normalisation_integrates_to_one():
 
 
 def test_lattice_sum_gives_rest_density():
-    # ALGORITHM.md section 1: on a cubic lattice of spacing 2r with h = 4r, sum_j (2r)^3 W_ij = 0.99997
+    # on a cubic lattice of spacing 2r with h = 4r, sum_j (2r)^3 W_ij = 0.99997
     d = H / 2
     g = np.arange(-3, 4) * d
     P = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)

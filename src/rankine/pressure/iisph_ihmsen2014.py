@@ -4,7 +4,7 @@
        SPH", IEEE TVCG 20(3), 2014 (Algorithm 1 and eqs. 5-16).
 [AIA+12] N. Akinci et al., "Versatile rigid-fluid coupling for incompressible SPH", SIGGRAPH 2012.
 
-Step order (../shared/ALGORITHM.md section 5): the skeleton has already computed densities, the
+Step order: the skeleton has already computed densities, the
 non-pressure accelerations and v_adv = v + dt a (the fluid's ``v``). ``solve`` then
 
   predict advection, per particle i (psi_b = rho0 V_b is a boundary sample's mass):

@@ -255,9 +255,10 @@ def turbulence_model(material, spacing: float):
     if method == "none":
         return None
     if method == "rankine":
-        return RankineRefinement(p, spacing)
-    return {"micropolar": Micropolar, "vorticity_confinement": VorticityConfinement,
-            "vorticity_refinement": VorticityRefinement}[method](p)
+        return RankineRefinement(p, spacing, material.viscosity if material.viscosityMethod == "standard" else 0.0)
+    if method == "vorticity_refinement":
+        return VorticityRefinement(p, spacing)
+    return {"micropolar": Micropolar, "vorticity_confinement": VorticityConfinement}[method](p)
 
 
 def stages_for(scene, material) -> list:

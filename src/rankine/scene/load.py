@@ -15,6 +15,7 @@ from typing import Any, Iterable
 
 from pydantic import ValidationError
 
+from . import splishsplash as spl
 from .schema import Scene
 
 
@@ -27,8 +28,7 @@ KNOWN_IGNORED = {
     "Configuration": {"numberOfStepsPerRenderUpdate", "velocityUpdateMethod",
                       "enableZSort", "enableRigidBodyExport", "enableRigidBodyVTKExport", "renderWalls", "cameraPosition", "cameraLookat", "pause", "pauseAt",
                       "enableAsyncExport", "enableObjectSplitting", "sim2D"},
-    "Materials": {"colorMapType", "colorField", "renderMinValue", "renderMaxValue", "surfaceTensionMethod",
-                  "elasticityMethod", "dragMethod", "Standard viscosity", "vorticity", "viscosityOmega",
+    "Materials": {"colorMapType", "colorField", "renderMinValue", "renderMaxValue", "vorticity", "viscosityOmega",
                   "inertiaInverse", "kinematicViscosity", "kinetmaticViscosity"},
     "RigidBodies": {"color", "mapThickness", "mapResolution", "samplingMode", "friction", "restitution",
                     "density", "id", "invertSDF", "isStatic"},
@@ -167,8 +167,8 @@ def _normalise(data: dict) -> dict:
     every solver block that has it, so one scene runs with any simulationMethod; a flat material key
     goes to the selected vorticity method's block ("vorticity" means nu_t, epsilon or the refinement
     coefficient depending on the method)."""
-    from .schema import ConfigBlock, VORTICITY_BLOCKS, VORTICITY_METHODS, VORTICITY_NAMES_ONLY, VORTICITY_PARAMS
-    from .schema import _method_name, block_keys
+    from .schema import ConfigBlock, VORTICITY_BLOCKS, VORTICITY_PARAMS, block_keys
+    from .splishsplash import method_name
 
     data = copy.deepcopy(data)
     cfg = data.get("Configuration")
@@ -195,11 +195,10 @@ def _normalise(data: dict) -> dict:
                     if k in block:
                         m.setdefault(k, block[k])
             try:
-                method = _method_name(m.get("vorticityMethod", 0), VORTICITY_METHODS, "vorticityMethod",
-                                      VORTICITY_NAMES_ONLY)
+                method = method_name(m.get("vorticityMethod", 0), "vorticityMethod")
             except ValueError:
                 continue                         # reported by validation, with its place
-            if method != "none":
+            if method in VORTICITY_PARAMS:
                 keys = block_keys(VORTICITY_PARAMS[method])
                 flat = {k: m.pop(k) for k in list(m) if k in keys}
                 if flat:
@@ -224,7 +223,7 @@ def _unknown_keys(model, path: str, section: str, out: list[str]):
     """Warn about keys no model field or KNOWN_IGNORED entry explains."""
     from pydantic import BaseModel
 
-    ignored = KNOWN_IGNORED.get(section, set())
+    ignored = KNOWN_IGNORED.get(section, set()) | (set(spl.BLOCKS) if section == "Materials" else set())
     for k in getattr(model, "model_extra", None) or {}:
         if k not in ignored and k != "comment":          # "comment": free text anywhere
             out.append(f"unknown key {path + '.' if path else ''}{k} (ignored)")
@@ -243,11 +242,11 @@ def _unsupported(scene: Scene, source: str, warnings: list[str]):
 
     cfg = scene.Configuration
     if cfg.simulationMethod not in registry.names("pressure"):
-        raise SceneError(f"{source}: Configuration.simulationMethod: {cfg.simulationMethod!r} is not supported; "
-                         f"available: {', '.join(registry.names('pressure'))}")
+        raise SceneError(f"{source}: Configuration.{spl.refusal('simulationMethod', cfg.simulationMethod)}")
     if cfg.boundaryHandlingMethod != "akinci2012":
-        warnings.append(f"Configuration.boundaryHandlingMethod {cfg.boundaryHandlingMethod!r} is not implemented; "
-                        "walls are sampled with Akinci et al. 2012 boundary particles instead")
+        warnings.append(f"Configuration.boundaryHandlingMethod {spl.describe('boundaryHandlingMethod', cfg.boundaryHandlingMethod)}"
+                        " is not implemented; the walls are sampled with Akinci et al. 2012 boundary particles "
+                        "(boundaryHandlingMethod 0) instead")
     if (cfg.model_extra or {}).get("sim2D"):
         raise SceneError(f"{source}: Configuration.sim2D: 2-D simulation is not supported")
     if cfg.simulationMethod == "wcsph" and cfg.cflMethod == 0 and scene.FluidBlocks:
@@ -265,14 +264,13 @@ def _unsupported(scene: Scene, source: str, warnings: list[str]):
         raise SceneError(f"{source}: TargetVelocityMotorHingeJoints: motors drive dynamic bodies, which are not "
                          "supported; give the body an 'animation' with a 'twist' phase at the motor's speed instead")
     for i, m in enumerate(scene.Materials):
-        if m.viscosityMethod not in ("none", "standard", "xsph"):
-            raise SceneError(f"{source}: Materials.{i}.viscosityMethod: {m.viscosityMethod!r} is not supported; "
-                             "available: 0 'none', 1 'standard', 2 'xsph'")
+        for key in METHOD_KEYS:
+            name = getattr(m, key)
+            if not spl.is_implemented(key, name):
+                raise SceneError(f"{source}: Materials.{i}.{spl.refusal(key, name)}")
+        _unselected_blocks(m, i, warnings)
         if m.vorticityMethod == "rankine":
             _rankine_stability(scene, m, i, warnings)
-        for k in ("surfaceTensionMethod", "elasticityMethod", "dragMethod"):
-            if (m.model_extra or {}).get(k, 0) not in (0, None, "none"):
-                raise SceneError(f"{source}: Materials.{i}.{k}: not supported")
     ids = {b.id for b in [*scene.FluidBlocks, *scene.FluidModels, *scene.Emitters]}
     if len(ids) > 1:
         raise SceneError(f"{source}: FluidBlocks/FluidModels/Emitters: several fluid phases ({', '.join(sorted(ids))}) "
@@ -290,11 +288,27 @@ def _unsupported(scene: Scene, source: str, warnings: list[str]):
         raise SceneError(f"{source}: the scene has no fluid (no FluidBlocks, FluidModels or Emitters)")
 
 
+METHOD_KEYS = ("viscosityMethod", "vorticityMethod", "surfaceTensionMethod", "dragMethod", "elasticityMethod")
+
+
+def _unselected_blocks(m, i: int, warnings: list[str]):
+    """A material's parameter block of a method it does not select has no effect: say so."""
+    fields = type(m).model_fields
+    given = set(m.model_extra or {}) | {fields[n].alias for n in m.model_fields_set if n in fields and fields[n].alias}
+    for block in sorted(given & set(spl.BLOCKS)):
+        key, method = spl.BLOCKS[block]
+        wanted, chosen = spl.method_name(method, key), getattr(m, key)
+        if chosen != wanted:
+            warnings.append(f"Materials.{i}.{block}: the parameters of {key} {spl.describe(key, wanted)} have no "
+                            f"effect: the material selects {key} {spl.describe(key, chosen)}")
+
+
 def _rankine_stability(scene: Scene, m, i: int, warnings: list[str]):
     """Warn when the Rankine refinement's stability limits act at the largest step the scene can take
-    (turbulence/rankine_wang2020.py: the gain bound 2.24 (r_c/d)^2 and the eq. 2 diffusion number)."""
-    from ..turbulence.rankine_wang2020 import (GAIN_TARGET, core_radius, gain_bound, stable_core_radius,
-                                               stable_diffusion)
+    (turbulence/rankine_wang2020.py: the largest per-step gain and the eq. 2 diffusion number)."""
+    from ..turbulence.rankine_wang2020 import (GAIN_BOUND, GAIN_TARGET, core_radius, gain_bound,
+                                               ideal_viscosity, stable_core_radius)
+    from ..turbulence.vorticity import stable_diffusion
 
     cfg = scene.Configuration
     p = m.rankine
@@ -305,26 +319,33 @@ def _rankine_stability(scene: Scene, m, i: int, warnings: list[str]):
     g = gain_bound(rc, d)
     if g > GAIN_TARGET:
         stable = stable_core_radius(d)
+        head = (f"{where}: r_c = beta sqrt(4 alpha nu dt) = {rc * 1e3:.3g} mm at dt = {dt:g} s would put back up to "
+                f"{g:.2f}x the vorticity lost per step (largest gain {GAIN_BOUND} (r_c/d)^2, d = {d:g} m)")
         if p.limitCoreRadius:
-            warnings.append(f"{where}: r_c = beta sqrt(4 alpha nu dt) = {rc * 1e3:.3g} mm at dt = {dt:g} s would restore "
-                            f"up to {g:.2f}x the lost vorticity per step (gain bound 2.24 (r_c/d)^2, d = {d:g} m; above "
-                            f"{GAIN_TARGET} it is unstable in practice); r_c is limited to {stable * 1e3:.3g} mm "
-                            f"({stable / rc:.0%} of it, as if beta = {p.beta * stable / rc:.3g}). "
+            warnings.append(f"{head}; r_c is limited to {stable * 1e3:.3g} mm, where it is {GAIN_TARGET:g} "
+                            f"({stable / rc:.0%} of r_c, as if beta = {p.beta * stable / rc:.3g}). "
                             "limitCoreRadius: false turns the limit off")
         else:
-            warnings.append(f"{where}: r_c = {rc * 1e3:.3g} mm at dt = {dt:g} s gives a gain bound 2.24 (r_c/d)^2 = "
-                            f"{g:.2f} > {GAIN_TARGET} (d = {d:g} m) and limitCoreRadius is false: vorticity can grow "
-                            f"step by step (stable r_c <= {stable * 1e3:.3g} mm)")
+            warnings.append(f"{head} and limitCoreRadius is false: above {GAIN_TARGET:g} more is put back than was "
+                            f"lost (the signed deltaOmega grows above 2; r_c <= {stable * 1e3:.3g} mm keeps it at "
+                            f"{GAIN_TARGET:g})")
+    viscous = (m.viscosityMethod in ("standard", "xsph") and m.viscosity > 0) or m.xsph > 0
+    if p.deltaOmega == "lost" and not p.limitEnergy and not viscous:
+        warnings.append(f"{where}: the material has no viscosity: the large-scale energy SPH loses then stays in "
+                        "particle-scale motion that nothing damps, and giving the vorticity back adds energy (a closed "
+                        "vortex box gained 30 % in 0.6 s at beta 0.6). Give the material a viscosity (SPlisHSPlasH's "
+                        "scenes use 0.01 m^2/s) or set limitEnergy: true")
+    nu = ideal_viscosity(p, m.viscosity if m.viscosityMethod == "standard" else 0.0)
     nu_max = stable_diffusion(d, dt)
-    if p.idealModel == "eq2" and p.kinematicViscosity > nu_max:
-        ratio = p.kinematicViscosity * dt / d ** 2
+    if p.idealModel == "eq2" and nu > nu_max:
+        ratio = nu * dt / d ** 2
+        head = (f"{where}: eq. 2's explicit diffusion nu dt / d^2 = {ratio:.3g} (nu = {nu:g} m^2/s, dt = {dt:g} s) "
+                "is above the stable 0.134")
         if p.limitDiffusion:
-            warnings.append(f"{where}: eq. 2's explicit diffusion nu dt / d^2 = {ratio:.3g} at dt = {dt:g} s is above "
-                            f"the stable 0.134 (with a margin: 0.067); nu in eq. 2 is limited to {nu_max:.3g} m^2/s "
-                            f"(r_c keeps nu = {p.kinematicViscosity:g}). limitDiffusion: false turns the limit off")
+            warnings.append(f"{head} (with a margin: 0.067); nu in eq. 2 is limited to {nu_max:.3g} m^2/s. "
+                            "limitDiffusion: false turns the limit off")
         else:
-            warnings.append(f"{where}: eq. 2's explicit diffusion nu dt / d^2 = {ratio:.3g} at dt = {dt:g} s is above "
-                            "the stable 0.134 and limitDiffusion is false: the ideal vorticity can oscillate and grow")
+            warnings.append(f"{head} and limitDiffusion is false: the ideal vorticity can oscillate and grow")
 
 
 def load_scene(source: str | Path | dict, overrides: Iterable[str] | dict | None = None,

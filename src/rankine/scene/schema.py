@@ -13,24 +13,7 @@ from pydantic import AliasChoices, BaseModel, ConfigDict, Field, field_validator
 
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 
-SIMULATION_METHODS = {0: "wcsph", 1: "pcisph", 2: "pbf", 3: "iisph", 4: "dfsph", 5: "pf", 6: "icsph"}
-BOUNDARY_METHODS = {0: "akinci2012", 1: "density_maps", 2: "volume_maps"}
-VISCOSITY_METHODS = {0: "none", 1: "standard", 2: "xsph", 3: "bender2017", 4: "peer2015",
-                     5: "peer2016", 6: "takahashi2015", 7: "weiler2018"}
-VORTICITY_METHODS = {0: "none", 1: "micropolar", 2: "vorticity_confinement", 3: "vorticity_refinement"}
-VORTICITY_NAMES_ONLY = ("rankine",)      # ours: a name, no SPlisHSPlasH id
-
-
-def _method_name(value: Any, table: dict[int, str], key: str, extra: tuple[str, ...] = ()) -> str:
-    names = set(table.values()) | set(extra)
-    if isinstance(value, bool):
-        raise ValueError(f"{key} must be an id or a name, got {value!r}")
-    if isinstance(value, (int, float)) and float(value).is_integer() and int(value) in table:
-        return table[int(value)]
-    if isinstance(value, str) and value.lower() in names:
-        return value.lower()
-    choices = ", ".join([f"{k} / {v!r}" for k, v in table.items()] + [repr(e) for e in extra])
-    raise ValueError(f"unknown {key} {value!r}; known: {choices}")
+from .splishsplash import method_name
 
 
 class _Block(BaseModel):
@@ -66,7 +49,7 @@ class ConfigBlock(_Block):
     timeStepSize: float = Field(0.001, ge=1e-7, description="(initial) time step [s]")
     gravitation: Vec3 = Field(default_factory=lambda: [0.0, -9.81, 0.0], description="[m/s^2]")
     simulationMethod: str = Field("dfsph", description="pressure solver: 4 'dfsph', 3 'iisph', 0 'wcsph'")
-    boundaryHandlingMethod: str = Field("volume_maps", description="0 'akinci2012' (the only one implemented)")
+    boundaryHandlingMethod: str = Field("Bender et al. 2019", description="SPlisHSPlasH 2.19 ids: 0 'akinci2012' (Akinci et al. 2012, the only one implemented), 1 Koschier and Bender 2017, 2 Bender et al. 2019 (SPlisHSPlasH's default), 3 Nogina and Sellan 2026; 1-3 run with Akinci boundary particles and a warning")
     cflMethod: Literal[0, 1, 2] = Field(1, description="0 fixed dt, 1 CFL, 2 CFL (iteration-based part not implemented)")
     cflFactor: float = Field(0.5, gt=0)
     cflMinTimeStepSize: float = Field(0.0001, ge=1e-7, description="[s]")
@@ -97,12 +80,12 @@ class ConfigBlock(_Block):
     @field_validator("simulationMethod", mode="before")
     @classmethod
     def _sim(cls, v):
-        return _method_name(v, SIMULATION_METHODS, "simulationMethod")
+        return method_name(v, "simulationMethod")
 
     @field_validator("boundaryHandlingMethod", mode="before")
     @classmethod
     def _bnd(cls, v):
-        return _method_name(v, BOUNDARY_METHODS, "boundaryHandlingMethod")
+        return method_name(v, "boundaryHandlingMethod")
 
     @field_validator("domain")
     @classmethod
@@ -120,15 +103,25 @@ class ConfigBlock(_Block):
 
 
 class RankineParams(_Block):
-    """[P] Wang et al. 2020, the Rankine-vortex refinement (turbulence/rankine_wang2020.py); defaults
-    from ../shared/ALGORITHM.md section 12."""
-    beta: float = Field(0.6, ge=0, le=1, description="core-radius factor beta [-]: r_c = beta sqrt(4 alpha nu dt) (paper default 0.6)")
-    kinematicViscosity: float = Field(0.05, ge=0, description="nu [m^2/s] of eq. 2 and of r_c (a graphics-scale viscosity; water's 1e-6 does nothing)",
+    """[P] Wang et al. 2020, the Rankine-vortex refinement (turbulence/rankine_wang2020.py); the paper's
+    beta, the rest as docs/turbulence.md decides them."""
+    beta: float = Field(0.6, ge=0, le=1, description="core-radius factor beta [-]: r_c = beta sqrt(4 alpha nu dt) (paper default 0.6); more beta, livelier flow")
+    kinematicViscosity: float = Field(0.05, ge=0, description="nu [m^2/s] of the core radius r_c (eqs. 4-5; a graphics-scale viscosity, Liu et al. 2021's default; water's 1e-6 does nothing)",
                                       validation_alias=AliasChoices("kinematicViscosity", "kinetmaticViscosity"))
+    idealViscosity: float | Literal["material"] = Field("material", description="nu [m^2/s] of the ideal vorticity's diffusion (eq. 2): 'material' = the material's kinematic viscosity with viscosityMethod 1 (standard), else 0; or a number")
+    deltaOmega: Literal["lost", "signed"] = Field("lost", description="'lost': give back the magnitude of vorticity lost along the ideal, max(0, |w_ideal| - |w_act|); 'signed': the literal w_ideal - w_act, which also removes vorticity the flow gained and damps it")
+    limitEnergy: bool = Field(False, description="with deltaOmega 'lost': each particle gets back at most the mechanical energy its neighbourhood lost since the last step (for inviscid scenes, where the lost large-scale energy stays in particle-scale motion; it also weakens the refinement in viscous ones)")
     core: bool = Field(True, description="solid-body core branch phi = 1 for r <= r_c (false: eq. 6 alone)")
     idealModel: Literal["eq2", "frozen"] = Field("eq2", description="omega_ideal from eq. 2, or the stored vorticity alone (ablation)")
-    limitCoreRadius: bool = Field(True, description="limit r_c to 0.47 d, where the gain bound 2.24 (r_c/d)^2 is 0.5 (false: literal method; the warning stays)")
+    limitCoreRadius: bool = Field(True, description="limit r_c to 0.476 d, where the largest per-step gain 4.42 (r_c/d)^2 is 1 (false: literal method; the warning stays)")
     limitDiffusion: bool = Field(True, description="limit nu in eq. 2 to 0.067 d^2/dt, half the explicit-Euler stability bound (false: literal; the warning stays)")
+
+    @field_validator("idealViscosity")
+    @classmethod
+    def _ideal(cls, v):
+        if not isinstance(v, str) and v < 0:
+            raise ValueError("idealViscosity must be 'material' or a viscosity >= 0 [m^2/s]")
+        return v
 
 
 class MicropolarParams(_Block):
@@ -149,6 +142,7 @@ class RefinementParams(_Block):
     vorticity: float = Field(1.0, ge=0, description="refinement coefficient [-]")
     kinematicViscosity: float = Field(0.05, ge=0, description="nu [m^2/s] of eq. 2 (SPlisHSPlasH spells it kinetmaticViscosity)",
                                       validation_alias=AliasChoices("kinematicViscosity", "kinetmaticViscosity"))
+    limitDiffusion: bool = Field(True, description="limit nu in eq. 2 to 0.067 d^2/dt, half the explicit-Euler stability bound, as the Rankine refinement does (false: SPlisHSPlasH's unlimited eq. 2, which blows up at fine resolution)")
 
 
 # per-method blocks in a material (SPlisHSPlasH's names) and their parameter models
@@ -171,12 +165,15 @@ def block_keys(model: type[BaseModel]) -> set[str]:
 class Material(_Block):
     id: str = "Fluid"
     density0: float = Field(1000.0, gt=0, description="rest density [kg/m^3]")
-    viscosityMethod: str = Field("standard", description="0 'none', 1 'standard', 2 'xsph'")
+    viscosityMethod: str = Field("standard", description="SPlisHSPlasH 2.19 ids: 0 'none', 1 'standard' (2-6 are refused: not implemented); 'xsph' by name (rankine's; no SPlisHSPlasH id)")
     viscosity: float = Field(0.01, ge=0, description="kinematic viscosity [m^2/s] (standard) or XSPH coefficient [-]")
     viscosityBoundary: float = Field(0.0, ge=0, description="kinematic viscosity against boundaries [m^2/s]")
     xsph: float = Field(0.0, ge=0, le=1, description="XSPH velocity smoothing coefficient [-], in addition to the viscosity method (rankine key)")
     xsphBoundary: float = Field(0.0, ge=0, le=1, description="XSPH coefficient against boundaries [-] (rankine key)")
-    vorticityMethod: str = Field("none", description="turbulence model: 0 'none', 1 'micropolar', 2 'vorticity_confinement', 3 'vorticity_refinement', 'rankine'")
+    vorticityMethod: str = Field("none", description="turbulence model, SPlisHSPlasH 2.19 ids: 0 'none', 1 'micropolar', 2 'vorticity_confinement', 3 'vorticity_refinement'; 'rankine' by name (no SPlisHSPlasH id)")
+    surfaceTensionMethod: str = Field("none", description="SPlisHSPlasH 2.19 ids 0-5; only 0 'none' is implemented (others are refused)")
+    dragMethod: str = Field("none", description="SPlisHSPlasH 2.19 ids 0-2; only 0 'none' is implemented (others are refused)")
+    elasticityMethod: str = Field("none", description="SPlisHSPlasH 2.19 ids 0-4; only 0 'none' is implemented (others are refused)")
     micropolar: MicropolarParams = Field(default_factory=MicropolarParams, alias="Bender et al. 2017")
     confinement: ConfinementParams = Field(default_factory=ConfinementParams, alias="Vorticity confinement")
     refinement: RefinementParams = Field(default_factory=RefinementParams, alias="Liu et al. 2021")
@@ -189,12 +186,12 @@ class Material(_Block):
     @field_validator("viscosityMethod", mode="before")
     @classmethod
     def _visc(cls, v):
-        return _method_name(v, VISCOSITY_METHODS, "viscosityMethod")
+        return method_name(v, "viscosityMethod")
 
-    @field_validator("vorticityMethod", mode="before")
+    @field_validator("vorticityMethod", "surfaceTensionMethod", "dragMethod", "elasticityMethod", mode="before")
     @classmethod
-    def _vort(cls, v):
-        return _method_name(v, VORTICITY_METHODS, "vorticityMethod", VORTICITY_NAMES_ONLY)
+    def _other_methods(cls, v, info):
+        return method_name(v, info.field_name)
 
     def vorticity_params(self):
         """The parameter block of the selected vorticity method (None for 'none')."""

@@ -2,7 +2,7 @@
 
 [BKKW17] J. Bender, D. Koschier, T. Kugelstadt, M. Weiler, "A micropolar material model for
          turbulent SPH fluids", SCA 2017 (TVCG 2019: "Turbulent micropolar SPH fluids with foam").
-Restated from ../shared/ALGORITHM.md section 9.1, with SPlisHSPlasH's parameter names and defaults:
+Restated in our notation, with SPlisHSPlasH's parameter names and defaults:
 ``vorticity`` = nu_t (transfer coefficient [m^2/s], 0.01), ``viscosityOmega`` = zeta (angular
 viscosity [-], an XSPH-like smoothing of omega, 0.1), ``inertiaInverse`` = 1/Theta [-] (0.5). Each particle carries an angular velocity omega (persistent, starts at 0, exported as
 ``angular_velocity``). As the first non-pressure model (after gravity), with fluid neighbours only:

@@ -2,42 +2,50 @@
 
 [P] X. Wang, S. Liu, X. Ban, Y. Xu, J. Zhou, J. Kosinka, "Robust turbulence simulation for
     particle-based fluids using the Rankine vortex model", IEEE VRW 2020, pp. 657-658.
-Every choice the 2-page paper leaves open is resolved in ../shared/ALGORITHM.md (sections 3, 6, 7, 12);
-the tags A1..A16 below refer to its table of ambiguities.
+The paper is two pages; every choice it leaves open, and the measurement behind it, is in
+docs/turbulence.md ("How the refinement is defined here").
 
 Each step, as the first non-pressure stage (DFSPH: after the divergence solve; IISPH: at the start
 of the step), on the current velocities v and the length dt of the step just simulated:
 
-  R1  delta_omega_i = omega_ideal_i - curl(v)_i: the vorticity the solver lost since the last
-      refinement; omega_ideal from the vorticity equation (eq. 2) on the stored omega_prev
-      (``turbulence/vorticity.py``; ``idealModel`` "eq2", or "frozen" = omega_prev, A2).
-  R2  core radius r_c = beta sqrt(4 alpha nu dt), alpha = 1.25643 (Oseen), eqs. 4-5.
+  R1  the vorticity the solver lost since the last refinement, from the ideal vorticity of the
+      vorticity equation (eq. 2, explicit Euler on the stored omega_prev, ``turbulence/vorticity.py``)
+      and the SPH curl of v (eq. 1):
+        "lost" (default):  delta_omega = max(0, |omega_ideal| - |omega_act|) omega_ideal / |omega_ideal|
+        "signed":          delta_omega = omega_ideal - omega_act  (``deltaOmega``)
+      The signed form also takes away every bit of vorticity the flow gained (eq. 2 has no source
+      term: walls, splashes and particle noise create vorticity all the time), so it relaxes the curl
+      towards eq. 2 from both sides and damps the flow; "lost" gives back only what was lost.
+      nu of eq. 2 is the material's viscosity by default (``idealViscosity``): the ideal flow is the
+      viscous flow the user asked for, so the physical viscous loss is not given back, only SPH's
+      numerical one.
+  R2  core radius r_c = beta sqrt(4 alpha nu_c dt), alpha = 1.25643 (Oseen), eqs. 4-5, with nu_c the
+      block's ``kinematicViscosity`` (0.05 m^2/s): r_c's own control.
   R3  delta_u_i = sum_j phi(r) (delta_omega_j / 2) x x_ij over fluid neighbours with 0 < r < h,
       phi = (r_c / r)^2 outside the core (eq. 6) and 1 inside it (the solid-body branch of eq. 3,
-      ``core``; A6). The sign makes the refinement raise the vorticity along delta_omega (A1).
-      No kernel or volume weight (A8); the sum stops 1e-4 h short of h (``CUTOFF_BAND``, A5).
+      ``core``). The sign makes the refinement raise the vorticity along delta_omega (the paper's
+      minus sign, with x_ij = x_i - x_j, would lower it). No kernel or volume weight; the sum stops
+      1e-4 h short of h (``CUTOFF_BAND``) so that the neighbour set is symmetric.
   R4  v_i += delta_u_i.
-  R5  omega_prev_i = curl(v)_i of the refined velocity (A3).
+  R5  omega_prev_i = curl(v)_i of the refined velocity.
 
-omega_prev starts as the curl of the initial velocity (A13), and is a persistent particle field
+omega_prev starts as the curl of the initial velocity, and is a persistent particle field
 (re-sorted with the particles). beta = 0 gives r_c = 0: R3 and R4 are skipped and the run is
 bit-identical to the base solver.
 
-Stability. Two project decisions, each a scene option that is on by default:
-* ``limitCoreRadius`` (ALGORITHM.md section 6): R puts back a fraction G <= 2.24 (r_c/d)^2 of each
-  step's loss (d = 2r, the particle spacing), and G > 1 lets vorticity grow. r_c does not shrink
-  with the particle size, so the paper's defaults (beta 0.6, nu 0.05 m^2/s) exceed G = 1 at fine
-  resolution or large dt. G = 1 is marginal: in a 115K dam break (d = 12.6 mm, dt 2 ms) r_c limited
-  to G = 1 still blew up within 25 steps, so r_c is limited to G_max = GAIN_TARGET = 0.5,
-  r_c <= d sqrt(0.5 / 2.24) = 0.47 d.
+Stability: two limits, each a scene option that is on by default.
+* ``limitCoreRadius``: R puts back a fraction G of each mode of delta_omega into the SPH curl. On
+  the lattice of spacing d = 2r the largest G is GAIN_BOUND (r_c/d)^2 = 4.42 (r_c/d)^2, for a
+  solenoidal plane wave of wavelength 4d = 2h along a lattice axis (tests/turbulence: measured with
+  this kernel). G > 1 puts back more than was lost (the signed form then oscillates, and grows for
+  G > 2). r_c does not shrink with the particle size, so the paper's defaults pass G = 1 at fine
+  resolution or large dt; r_c is limited to the value where the largest G is GAIN_TARGET = 1,
+  r_c <= d / sqrt(4.42) = 0.476 d.
 * ``limitDiffusion``: eq. 2 is an explicit Euler step of nu Laplacian(omega), stable only for
   nu dt <= 2 / |lambda_max| = 0.134 d^2 (lambda_max = -14.9 / d^2 for the L1 Laplacian on the
-  lattice). The paper's nu = 0.05 m^2/s exceeds it at fine resolution (0.63 d^2 at d = 12.6 mm,
-  dt 2 ms), and the ideal vorticity then oscillates and grows at the particle scale. nu in eq. 2 is
-  limited to nu dt <= DIFFUSION_LIMIT d^2 = 0.067 d^2 (half the bound); r_c keeps the full nu.
+  lattice); nu in eq. 2 is limited to nu dt <= DIFFUSION_LIMIT d^2 = 0.067 d^2 (half the bound).
 The scene loader warns when either limit acts at the scene's largest step, and by how much; turning a
-limit off gives the literal method (the warning stays). Both limits are inactive at the paper-scale
-resolution d = 0.05 m with dt <= 2.5 ms (gain 0.41 at dt 5 ms; diffusion 0.1 d^2 at 5 ms is limited).
+limit off gives the literal method (the warning stays).
 """
 from __future__ import annotations
 
@@ -45,13 +53,16 @@ import math
 
 import quadrants as qd
 
+from ..kernels.cubic_spline import w
 from ..neighbors.grid import PairIndex
-from .vorticity import CUTOFF_BAND, VorticityRestoring
+from ..particles.container import FieldSpec
+from .vorticity import CUTOFF_BAND, VorticityRestoring, dissipated_vorticity, ideal_and_actual, stable_diffusion
+
+vec3 = qd.types.vector(3, qd.f32)
 
 ALPHA_OSEEN = 1.25643
-GAIN_BOUND = 2.24          # largest per-step gain / (r_c/d)^2 on a lattice (Gaussian blob, sigma = 2d)
-GAIN_TARGET = 0.5          # the limited r_c keeps the gain bound at this value
-DIFFUSION_LIMIT = 0.067    # nu dt / d^2 allowed in eq. 2 (half the explicit-Euler bound 0.134)
+GAIN_BOUND = 4.42          # largest per-step gain / (r_c/d)^2 on the lattice (plane wave of wavelength 4d)
+GAIN_TARGET = 1.0          # the limited r_c puts back at most what was lost, in every mode
 
 
 def core_radius(beta: float, nu: float, dt: float) -> float:
@@ -64,20 +75,73 @@ def stable_core_radius(spacing: float) -> float:
     return spacing * math.sqrt(GAIN_TARGET / GAIN_BOUND)
 
 
-def stable_diffusion(spacing: float, dt: float) -> float:
-    """The largest nu [m^2/s] of the explicit eq. 2 step that is stable with a margin of 2."""
-    return DIFFUSION_LIMIT * spacing * spacing / dt
+def ideal_viscosity(params, material_viscosity: float) -> float:
+    """nu [m^2/s] of eq. 2 before its stability limit: the block's idealViscosity, 'material' = the
+    material's kinematic viscosity (0 without the standard viscosity model)."""
+    v = params.idealViscosity
+    return float(material_viscosity if v == "material" else v)
 
 
 def gain_bound(rc: float, spacing: float) -> float:
     return GAIN_BOUND * (rc / spacing) ** 2
 
 
+@qd.func
+def mechanical_energy(m: qd.f32, x, v, g):
+    """A particle's kinetic plus potential energy, m |v|^2 / 2 - m g . x [J]."""
+    return m * (0.5 * v.dot(v) - g.dot(x))
+
+
+@qd.kernel
+def _kernel_energy_fresh(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), g: vec3,
+                         fresh: qd.template(), e_prev: qd.template()):
+    # a particle's energy ledger starts at its first refinement (initial or emitted): nothing lost yet
+    for i in range(n):
+        if fresh[i] != 0:
+            e_prev[i] = mechanical_energy(m[i], x[i], v[i], g)
+
+
+@qd.kernel
+def _kernel_energy_lost(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), g: vec3,
+                        e_prev: qd.template(), lost: qd.template()):
+    for i in range(n):
+        lost[i] = e_prev[i] - mechanical_energy(m[i], x[i], v[i], g)
+
+
+@qd.kernel
+def _kernel_lost(n: qd.i32, x: qd.template(), vol: qd.template(), nbr: PairIndex, off: qd.template(), h: qd.f32,
+                 ideal: qd.template(), act: qd.template(), e_lost: qd.template(), dw: qd.template(),
+                 cap: qd.template()):
+    # R1, "lost": with <a>_i = sum_j V_j W_ij a_j / sum_j V_j W_ij over i and its fluid neighbours,
+    #   dw_i  = max(0, |<omega_ideal>_i| - |<omega_act>_i|) <omega_ideal>_i / |<omega_ideal>_i|
+    #   cap_i = max(0, <e_lost>_i), the mechanical energy the neighbourhood lost since the last refinement
+    for i in range(n):
+        xi = x[i]
+        w0 = vol[i] * w(0.0, h)
+        si = w0 * ideal[i]
+        sa = w0 * act[i]
+        se = w0 * e_lost[i]
+        norm = w0
+        for k in range(off[i][0], off[i][1]):
+            j = nbr[k]
+            wij = vol[j] * w((xi - x[j]).norm(), h)
+            si += wij * ideal[j]
+            sa += wij * act[j]
+            se += wij * e_lost[j]
+            norm += wij
+        ni = si.norm()
+        dw[i] = (qd.max(ni - sa.norm(), 0.0) / qd.max(ni, 1.0e-30)) * si
+        cap[i] = qd.max(se / norm, 0.0)
+
+
 @qd.kernel
 def _kernel_induced_velocity(n: qd.i32, x: qd.template(), nbr: PairIndex, off: qd.template(), h: qd.f32,
                              rc: qd.f32, core: qd.i32, dw: qd.template(), du: qd.template(), v: qd.template(),
-                             m: qd.template()) -> qd.f64:
+                             m: qd.template(), capped: qd.i32, cap: qd.template(), g: vec3,
+                             e_after: qd.template()) -> qd.f64:
     # R3 and R4 in one pass (delta_u reads positions and delta_omega only, so v can change here);
+    # with ``capped`` the energy delta_u adds to particle i, m (v . du + |du|^2 / 2), is at most cap_i
+    # (du scaled down to meet it). Stores each particle's mechanical energy after R in e_after and
     # returns the kinetic energy added, sum m (v . du + |du|^2 / 2)
     rc2 = rc * rc
     cut2 = (h * (1.0 - CUTOFF_BAND)) ** 2
@@ -93,9 +157,17 @@ def _kernel_induced_velocity(n: qd.i32, x: qd.template(), nbr: PairIndex, off: q
             phi = qd.select(core != 0 and r2 <= rc2, 1.0, rc2 / r2)
             u += qd.select(r2 < cut2, phi, 0.0) * dw[j].cross(d)
         u *= 0.5                         # (delta_omega_j / 2) x x_ij, halved once (exact in floating point)
+        vi = v[i]
+        p = m[i] * vi.dot(u)
+        q = 0.5 * m[i] * u.dot(u)
+        if capped != 0 and p + q > cap[i]:
+            # the largest s in [0, 1] with q s^2 + p s = cap_i (q > 0 here, and f(0) = 0 <= cap_i < f(1))
+            s = (-p + qd.sqrt(qd.max(p * p + 4.0 * q * cap[i], 0.0))) / (2.0 * q)
+            u *= qd.min(qd.max(s, 0.0), 1.0)
         du[i] = u
-        e += qd.f64(m[i] * (v[i].dot(u) + 0.5 * u.dot(u)))
-        v[i] += u
+        e += qd.f64(m[i] * (vi.dot(u) + 0.5 * u.dot(u)))
+        v[i] = vi + u
+        e_after[i] = mechanical_energy(m[i], xi, vi + u, g)
     return e
 
 
@@ -104,15 +176,18 @@ class RankineRefinement(VorticityRestoring):
 
     name = "rankine"
 
-    def __init__(self, params, spacing: float):
+    def __init__(self, params, spacing: float, material_viscosity: float = 0.0):
         super().__init__()
         self.beta = float(params.beta)
         self.nu = float(params.kinematicViscosity)
+        self.nu_ideal = ideal_viscosity(params, material_viscosity)
         self.core = bool(params.core)
         self.eq2 = params.idealModel == "eq2"
         self.limit = bool(params.limitCoreRadius)
         self.limit_diffusion = bool(params.limitDiffusion)
         self.spacing = float(spacing)
+        self.signed = params.deltaOmega == "signed"
+        self.limit_energy = bool(params.limitEnergy) and not self.signed
         self.stats = {"rankine_core_radius": 0.0}
 
     def core_radius(self, dt: float) -> float:
@@ -121,16 +196,49 @@ class RankineRefinement(VorticityRestoring):
 
     def diffusion(self, dt: float) -> float:
         """nu used in eq. 2 (limited unless limitDiffusion is false)."""
-        return min(self.nu, stable_diffusion(self.spacing, dt)) if self.limit_diffusion else self.nu
+        nu = self.nu_ideal
+        return min(nu, stable_diffusion(self.spacing, dt)) if self.limit_diffusion else nu
 
     ideal_nu = diffusion
 
-    def induced_velocity(self, sim, rc: float) -> float:
-        """R3 + R4: delta_u from the field delta_omega with core radius rc, added to v; returns the kinetic
-        energy added [J]."""
+    def declare(self, fluid):
+        super().declare(fluid)
+        fluid.add_field(FieldSpec("mechanical_energy", persistent=True, owner=self.name, unit="J",
+                                  doc="the particle's m |v|^2 / 2 - m g . x after the last refinement (the energy ledger)"))
+        for name, dim, unit, doc in (("omega_ideal", 3, "1/s", "R1's ideal vorticity (eq. 2)"),
+                                     ("omega_act", 3, "1/s", "R1's SPH curl of v"),
+                                     ("energy_lost", 1, "J", "mechanical energy lost since the last refinement"),
+                                     ("energy_cap", 1, "J", "kernel average of energy_lost, at least 0")):
+            fluid.add_field(FieldSpec(name, dim=dim, owner=self.name, unit=unit, doc=doc))
+
+    def _g(self, sim):
+        return vec3(*[float(c) for c in sim.gravity])
+
+    def start_fresh(self, sim):
+        f = sim.fluid
+        _kernel_energy_fresh(f.n, f["x"], f["v"], f["m"], self._g(sim), f["vorticity_fresh"], f["mechanical_energy"])
+        super().start_fresh(sim)
+
+    def dissipated(self, sim, dt: float):
+        """R1 into the field delta_omega, and for "lost" the energy each neighbourhood lost into energy_cap."""
+        nu = self.ideal_nu(dt)
+        if self.signed:
+            dissipated_vorticity(sim, dt, nu, self.eq2)
+            return
         f, nb = sim.fluid, sim.neighbors
+        ideal_and_actual(sim, dt, nu, self.eq2, "omega_ideal", "omega_act")
+        _kernel_energy_lost(f.n, f["x"], f["v"], f["m"], self._g(sim), f["mechanical_energy"], f["energy_lost"])
+        _kernel_lost(f.n, f["x"], f["V"], nb.ff.nbr, nb.ff.span, sim.h, f["omega_ideal"], f["omega_act"],
+                     f["energy_lost"], f["delta_omega"], f["energy_cap"])
+
+    def induced_velocity(self, sim, rc: float, capped: bool | None = None) -> float:
+        """R3 + R4: delta_u from the field delta_omega with core radius rc, added to v (for "lost" at most
+        the energy_cap of each particle); returns the kinetic energy added [J]."""
+        f, nb = sim.fluid, sim.neighbors
+        capped = self.limit_energy if capped is None else capped
         return float(_kernel_induced_velocity(f.n, f["x"], nb.ff.nbr, nb.ff.span, sim.h, rc, int(self.core),
-                                              f["delta_omega"], f["delta_u"], f["v"], f["m"]))
+                                              f["delta_omega"], f["delta_u"], f["v"], f["m"], int(capped),
+                                              f["energy_cap"], self._g(sim), f["mechanical_energy"]))
 
     def refine(self, sim, dt: float) -> float:
         """R2-R4; beta = 0 (r_c = 0) leaves v untouched."""

@@ -1,16 +1,18 @@
-"""SPH vorticity operators shared by the turbulence models (../shared/ALGORITHM.md sections 1 and 3).
+"""SPH vorticity operators shared by the turbulence models (docs/turbulence.md).
 
 All sums run over fluid neighbours of the same phase with 0 < r < h (the fluid-fluid list, with
 the kernel gradient factors it stored at this step's positions); boundary particles take no part.
 x_ij = x_i - x_j, gradW_ij = grad_i W(x_ij), V_j = m_j / rho_j.
 
 * curl (paper eq. 1):            omega_i = sum_j V_j (v_i - v_j) x gradW_ij   (+2 Omega for v = Omega x x)
-* dissipated vorticity (R1):     delta_omega_i = omega_ideal_i - omega_act_i, with the ideal vorticity
-  from the vorticity equation (paper eq. 2, explicit Euler, Lagrangian)
+* dissipated vorticity (R1), from the ideal vorticity of the vorticity equation (paper eq. 2,
+  explicit Euler, Lagrangian) and the actual one omega_act = curl(v):
       omega_ideal_i = w_i + dt ((grad v)_i w_i + nu lap(w)_i),   w = the stored omega_prev,
       (grad v)_i = sum_j V_j (v_j - v_i) (x) gradW_ij            (component (a, b) = d v_a / d x_b),
       lap(w)_i   = 2 (d + 2) sum_j V_j ((w_i - w_j) . x_ij) / (r^2 + 0.01 h^2) gradW_ij   (L1 form),
-  or, for the "frozen" ablation (ALGORITHM.md A2), omega_ideal_i = w_i.
+  or, for the "frozen" ablation, omega_ideal_i = w_i; then either
+  delta_omega_i = omega_ideal_i - omega_act_i (signed; the Rankine refinement's default "lost" form
+  is in rankine_wang2020.py).
 The Rankine refinement (Wang et al. 2020) and the stream-function refinement (Liu et al. 2021) share
 R1; they differ in how delta_omega is turned back into velocity.
 """
@@ -26,9 +28,17 @@ DIM = 3
 # Sums without a kernel weight (the Rankine and Biot-Savart sums) stop at r < (1 - CUTOFF_BAND) h.
 # On a lattice of spacing h/2 the axis neighbours at 2 spacings sit at r = h exactly, and float32
 # rounding includes some of them and not their mirror images, leaving a spurious 2e-3 m/s for a
-# uniform delta_omega (ALGORITHM.md A5); the band makes the set symmetric. Kernel-weighted sums do
+# uniform delta_omega; the band makes the set symmetric. Kernel-weighted sums do
 # not care (W and gradW vanish at h).
 CUTOFF_BAND = 1.0e-4
+# eq. 2 is an explicit Euler step of nu lap(omega), stable for nu dt <= 2 / |lambda_max| = 0.134 d^2
+# (lambda_max = -14.9 / d^2 for the L1 Laplacian on the lattice of spacing d); the limit keeps half of it
+DIFFUSION_LIMIT = 0.067
+
+
+def stable_diffusion(spacing: float, dt: float) -> float:
+    """The largest nu [m^2/s] of the explicit eq. 2 step that is stable with a margin of 2."""
+    return DIFFUSION_LIMIT * spacing * spacing / dt
 
 
 @qd.func
@@ -53,7 +63,7 @@ def _kernel_curl(n: qd.i32, x: qd.template(), v: qd.template(), vol: qd.template
 @qd.kernel
 def _kernel_curl_fresh(n: qd.i32, x: qd.template(), v: qd.template(), vol: qd.template(), nbr: PairIndex,
                        off: qd.template(), fw: PairFactor, out: qd.template(), fresh: qd.template()):
-    # ALGORITHM.md section 2: omega_prev of a new particle (initial or emitted) is the curl of its velocity
+    # omega_prev of a new particle (initial or emitted) is the curl of its velocity
     for i in range(n):
         if fresh[i] != 0:
             out[i] = curl(i, x, v, vol, nbr, off, fw)
@@ -69,7 +79,8 @@ def compute_curl(sim, velocity: str, out: str):
 @qd.kernel
 def _kernel_dissipated(n: qd.i32, x: qd.template(), v: qd.template(), vol: qd.template(), nbr: PairIndex,
                        off: qd.template(), fw: PairFactor, h: qd.f32, dt: qd.f32, nu: qd.f32, eq2: qd.i32,
-                       w_prev: qd.template(), dw: qd.template()):
+                       signed: qd.i32, w_prev: qd.template(), out: qd.template(), act_out: qd.template()):
+    # signed: out = ideal - act (act_out unused); else out = ideal, act_out = act
     # fw: the list's stored gradient factors, gradW_ij = fw x_ij
     c = 2.0 * (DIM + 2.0)
     eps = LAPLACIAN_EPS * h * h
@@ -92,14 +103,25 @@ def _kernel_dissipated(n: qd.i32, x: qd.template(), v: qd.template(), vol: qd.te
         ideal = wi
         if eq2:
             ideal = wi + dt * (stretch + nu * c * lap)
-        dw[i] = ideal - act
+        if signed != 0:
+            out[i] = ideal - act
+        else:
+            out[i] = ideal
+            act_out[i] = act
 
 
 def dissipated_vorticity(sim, dt: float, nu: float, eq2: bool, w_prev: str = "omega_prev", out: str = "delta_omega"):
-    """R1: out = omega_ideal - curl(v) from the stored vorticity ``w_prev``."""
+    """R1, signed: out = omega_ideal - omega_act, from omega_ideal (eq. 2 on ``w_prev``) and omega_act = curl(v)."""
     f, nb = sim.fluid, sim.neighbors
-    _kernel_dissipated(f.n, f["x"], f["v"], f["V"], nb.ff.nbr, nb.ff.span, nb.ff.fw, sim.h, dt, nu, int(eq2),
-                       f[w_prev], f[out])
+    _kernel_dissipated(f.n, f["x"], f["v"], f["V"], nb.ff.nbr, nb.ff.span, nb.ff.fw, sim.h, dt, nu, int(eq2), 1,
+                       f[w_prev], f[out], f[out])
+
+
+def ideal_and_actual(sim, dt: float, nu: float, eq2: bool, ideal: str, act: str, w_prev: str = "omega_prev"):
+    """R1's two parts: ideal = omega_ideal (eq. 2 on ``w_prev``), act = curl(v)."""
+    f, nb = sim.fluid, sim.neighbors
+    _kernel_dissipated(f.n, f["x"], f["v"], f["V"], nb.ff.nbr, nb.ff.span, nb.ff.fw, sim.h, dt, nu, int(eq2), 0,
+                       f[w_prev], f[ideal], f[act])
 
 
 @qd.kernel
@@ -183,6 +205,8 @@ class VorticityRestoring:
         fluid.add_field(FieldSpec("delta_u", dim=3, export="delta_u", owner=self.name, unit="m/s",
                                   doc="refinement velocity"))
 
+
+
     def ideal_nu(self, dt: float) -> float:
         """nu used in eq. 2."""
         return self.nu
@@ -207,7 +231,7 @@ class VorticityRestoring:
 
     def apply(self, sim):
         self.start_fresh(sim)
-        dt = sim.dt                      # the step just simulated (ALGORITHM.md 4c)
+        dt = sim.dt                      # the step just simulated: the interval over which the loss happened
         self.dissipated(sim, dt)
         self.added = self.refine(sim, dt)
         compute_curl(sim, "v", "omega_prev")

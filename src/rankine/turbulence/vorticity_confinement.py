@@ -2,7 +2,7 @@
 
 [FSJ01] R. Fedkiw, J. Stam, H. W. Jensen, "Visual simulation of smoke", SIGGRAPH 2001.
 [MM13]  M. Macklin, M. Mueller, "Position based fluids", SIGGRAPH 2013 (the particle form).
-Restated from ../shared/ALGORITHM.md section 9.2. Parameter ``vorticity`` = epsilon [m/s]
+Parameter ``vorticity`` = epsilon [m/s]
 (SPlisHSPlasH's name and default 0.01). Two neighbour passes over fluid neighbours:
 
   omega_i = s sum_j V_j (v_i - v_j) x gradW_ij               (s = +1: the curl, [FSJ01]/[MM13];
@@ -11,7 +11,7 @@ Restated from ../shared/ALGORITHM.md section 9.2. Parameter ``vorticity`` = epsi
   a_i    += epsilon N_i x omega_i
 
 SPlisHSPlasH's VorticityConfinement uses s = -1 (minus the curl), which makes the force point
-against the rotation, so it damps vortices (ALGORITHM.md 9.2, measured on a Lamb-Oseen tube).
+against the rotation, so it damps vortices (measured on a Lamb-Oseen tube: tests/turbulence/test_comparison_models.py).
 rankine uses s = +1; ``splishsplashSign: true`` gives SPlisHSPlasH's behaviour for comparison.
 SPlisHSPlasH weights the curl with m_j/rho_i; the two agree at uniform density. The exported
 ``vorticity`` is the curl (s = +1).

@@ -3,7 +3,7 @@
 [LWB+21] S. Liu, X. Wang, X. Ban, Y. Xu, J. Zhou, J. Kosinka, A. Telea, "Turbulent details simulation
          for SPH fluids via vorticity refinement", CGF 40(1), 2021 (SPlisHSPlasH ships it as
          VorticityRefinement_Liu2021).
-Restated from ../shared/ALGORITHM.md section 9.3. The same R1 as the Rankine refinement
+The same R1 as the Rankine refinement
 (``turbulence/vorticity.py``), then, over fluid neighbours (0 < r < h):
 
   psi_i   = (1 / 4 pi) sum_j V_j delta_omega_j / (r + 0.1 h)   (Biot-Savart, truncated)
@@ -13,8 +13,11 @@ Restated from ../shared/ALGORITHM.md section 9.3. The same R1 as the Rankine ref
 
 Parameters (the "Liu et al. 2021" block): ``vorticity`` = the coefficient [-] (1.0),
 ``kinematicViscosity`` = nu [m^2/s] of eq. 2 (0.05; SPlisHSPlasH's spelling ``kinetmaticViscosity``
-is accepted). omega_prev starts as the curl of the initial velocity, like the Rankine refinement
-(SPlisHSPlasH starts it at 0).
+is accepted), ``limitDiffusion`` (true): nu in eq. 2 limited to the explicit step's stable value, as
+for the Rankine refinement, so that the comparison measures the methods and not a missing limit
+(false: SPlisHSPlasH's unlimited eq. 2; at r = 6.3 mm, dt 2 ms, nu dt / d^2 = 0.63 and the 113K
+dam break blew up at t = 0.55 s). omega_prev starts as the curl of the initial velocity, like the
+Rankine refinement (SPlisHSPlasH starts it at 0).
 """
 from __future__ import annotations
 
@@ -24,7 +27,7 @@ import quadrants as qd
 
 from ..neighbors.grid import PairIndex
 from ..particles.container import FieldSpec
-from .vorticity import CUTOFF_BAND, VorticityRestoring, add_velocity, compute_curl
+from .vorticity import CUTOFF_BAND, VorticityRestoring, add_velocity, compute_curl, stable_diffusion
 
 EPS_R = 0.1   # regulariser 0.1 h in the Biot-Savart denominator
 
@@ -50,10 +53,15 @@ class VorticityRefinement(VorticityRestoring):
 
     name = "vorticity_refinement"
 
-    def __init__(self, params):
+    def __init__(self, params, spacing: float):
         super().__init__()
         self.coefficient = float(params.vorticity)
         self.nu = float(params.kinematicViscosity)
+        self.limit_diffusion = bool(params.limitDiffusion)
+        self.spacing = float(spacing)
+
+    def ideal_nu(self, dt: float) -> float:
+        return min(self.nu, stable_diffusion(self.spacing, dt)) if self.limit_diffusion else self.nu
 
     def declare(self, fluid):
         super().declare(fluid)
