@@ -263,7 +263,8 @@ def main():
     shutil.copy(BOX, tmp / "UnitBox.obj")
     env = dict(os.environ, OMP_NUM_THREADS="2")
     (cost if a.mode == "cost" else curves)(a, tmp, env)
-    print(f"\nmachine: {os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}, OMP_NUM_THREADS=2 / quadrants 2 threads")
+    print(f"\nmachine: {os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}, OMP_NUM_THREADS=2 / quadrants 2 threads, "
+          f"CPU wake-up latency request {'on' if env.get('RANKINE_KEEP_AWAKE') == '1' else 'off'} (RANKINE_KEEP_AWAKE)")
 
 
 if __name__ == "__main__":

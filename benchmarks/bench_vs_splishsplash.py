@@ -101,30 +101,6 @@ def scene(r: float, box: str, solver: str, max_error: float = 0.05) -> dict:
     }
 
 
-def ab_parser(radius: float = 0.01, warmup: int = 100, steps: int = 400) -> argparse.ArgumentParser:
-    """The options of the one-process A/B scripts (bench_serial_ab.py, bench_keep_awake.py, ...)."""
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--radius", type=float, default=radius)
-    ap.add_argument("--solver", default="dfsph")
-    ap.add_argument("--warmup", type=int, default=warmup)
-    ap.add_argument("--steps", type=int, default=steps)
-    return ap
-
-
-def build_dam_break(r: float, solver: str, vorticity: str | None = None):
-    """This benchmark's dam break as a rankine Simulation in this process (CPU, 2 threads), with the
-    material's vorticityMethod if given."""
-    from rankine import backend
-    backend.init("cpu", threads=2)
-    import rankine
-    s = scene(r, str(BOX), solver)
-    if vorticity:
-        s["Materials"][0]["vorticityMethod"] = vorticity
-    path = Path(tempfile.mkdtemp()) / "dam_break.json"
-    path.write_text(json.dumps(s))
-    return rankine.build(str(path))
-
-
 HEALTH = r'''
 def tank(path):    # the tank's inside, widened by 2r: past both codes' wall samples (within 1.2 r of the surface)
     sc = json.load(open(path))
@@ -270,8 +246,9 @@ def main():
                     help="run each pair this many times, alternating rankine and SPlisHSPlasH, and report the median "
                          "of the runs' medians (this machine is shared: single runs vary by 20-30 %%)")
     ap.add_argument("--keep-awake", choices=["rankine", "both", "none"], default="rankine",
-                    help="which code runs with a 0 us CPU wake-up latency request (backend.py): rankine (its "
-                         "default), both (SPlisHSPlasH holds it for its whole run) or none (RANKINE_KEEP_AWAKE=0)")
+                    help="which code runs with a 0 us CPU wake-up latency request (backend.py; opt-in in rankine): "
+                         "rankine (this benchmark's default, RANKINE_KEEP_AWAKE=1), both (SPlisHSPlasH holds it "
+                         "for its whole run too) or none")
     a = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="rk_bench_"))
     shutil.copy(BOX, tmp / "UnitBox.obj")

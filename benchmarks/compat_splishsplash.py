@@ -50,8 +50,10 @@ def main():
     if not scenes:
         sys.exit(f"no scene files in {a.scenes} (pip install '.[bench]' installs SPlisHSPlasH 2.19's, or give --scenes)")
     rows = []
+    data = str(Path(a.scenes).resolve().parent)          # paths in messages relative to SPlisHSPlasH's data/
     for p in scenes:
         verdict, detail, warnings = check(p, a.radius, a.steps)
+        detail, warnings = detail.replace(data, "data"), [w.replace(data, "data") for w in warnings]
         rows.append((p.stem, verdict, detail, warnings))
         print(f"{p.stem}: {verdict}: {detail}", flush=True)
     n_run = sum(r[1] == "runs" for r in rows)
@@ -63,10 +65,7 @@ def main():
              "reason below (exit code 2 from `rankine run`), never run with a method they did not ask for.", "",
              "| scene | result | details | what rankine does differently |", "|---|---|---|---|"]
     for name, verdict, detail, warnings in rows:
-        notes = "; ".join(w.replace("|", "/") for w in warnings if "unknown key" not in w)
-        unknown = [w.split("unknown key ")[1].split(" ")[0] for w in warnings if "unknown key" in w]
-        if unknown:
-            notes += ("; " if notes else "") + "keys without effect: " + ", ".join(unknown)
+        notes = "; ".join(w.replace("|", "/") for w in warnings)
         lines.append(f"| {name} | {verdict} | {detail.replace('|', '/')} | {notes} |")
     Path(a.out).write_text("\n".join(lines) + "\n")
     print(f"{n_run} of {len(rows)} run; table in {a.out}")

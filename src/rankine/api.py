@@ -105,10 +105,11 @@ def checkpoint_interval(cfg) -> float:
     return 1.0
 
 
-def run_to_directory(scene, out, until=None, steps=None, callbacks=(), overrides=None, force=True,
+def run_to_directory(scene, out, until=None, steps=None, callbacks=(), overrides=None, force=False,
                      preview=True, resume=False, stop=None):
     """Build ``scene`` (anything load_scene takes), run it, write frames, stats, checkpoints and a
-    picture into ``out``. ``resume=True`` continues from OUT's newest checkpoint instead (the frames
+    picture into ``out``. Like ``rankine run``, an OUT that holds another scene's run or an unfinished
+    run is refused (OutputExistsError) unless ``force`` (which deletes it). ``resume=True`` continues from OUT's newest checkpoint instead (the frames
     and stats rows after it are written again, never twice). ``stop``: a checkpoint.StopOnSignal
     the caller's signal handlers set (the run then stops after a complete step, with a checkpoint,
     raising RunInterrupted)."""
@@ -156,8 +157,9 @@ def run_to_directory(scene, out, until=None, steps=None, callbacks=(), overrides
             write_points_vtu(tmp, sim.positions(), frame_arrays(sim))
         _write_run(out, {**run_info, "status": "failed"})
         last = checkpoint.newest(out)
-        good = (f"; the last good state is the checkpoint at t = {last[2]['t']:.6g} s (resume with `rankine resume "
-                f"{out} --force` after changing the scene)") if last else ""
+        good = (f"; the last good state is the checkpoint at t = {last[2]['t']:.6g} s (after changing the scene "
+                f"file, `rankine run SCENE -o {out} --resume --force` continues from it under the changed scene)"
+                ) if last else ""
         raise InstabilityError(f"{exc}. The state of that step is in {failed}{good}; the frames and stats.csv rows "
                                "before it are complete") from None
     except checkpoint.RunInterrupted:

@@ -87,8 +87,8 @@ class BackendError(RuntimeError):
 
 def init(arch: str = "cpu", threads: int | None = None, debug: bool = False, keep_awake: bool | None = None) -> str:
     """Initialise quadrants for ``arch`` ("cpu" or "cuda"); idempotent for the same arch. ``keep_awake``
-    (CPU only; default: on unless RANKINE_KEEP_AWAKE=0): hold a zero CPU wake-up latency request while
-    Simulations step (``stepping``)."""
+    (CPU only; default: off unless RANKINE_KEEP_AWAKE=1): hold a zero CPU wake-up latency request while
+    Simulations step (``stepping``), a machine-wide power setting, so only when asked for."""
     if arch not in ARCHES:
         raise BackendError(f"unknown arch {arch!r}; choose one of {', '.join(ARCHES)}")
     if keep_awake is not None:
@@ -135,7 +135,7 @@ def reset() -> None:
 
 # A parallel loop hands its work to quadrants' thread pool and waits for it: about 50 us a launch on this
 # 2-core machine, and a one-field loop over 30,000 particles then takes 90 us against 20 us on the calling
-# thread alone (benchmarks/bench_launch.py). Light loops (a few operations an element, run every step) over
+# thread alone. Light loops (a few operations an element, run every step) over
 # fewer elements than this therefore run serially on the CPU; on the GPU they never do.
 SERIAL_BELOW = 100_000
 
@@ -149,7 +149,7 @@ def serial(n: int) -> bool:
 # and wakes them for the next. Where an idle CPU halts and takes long to wake (a virtual machine's vCPU
 # above all: on this one cpuidle haltpoll never polls), the next loop often starts and ends on one
 # worker: the 30K dam break's kappa pass took 1.0 ms in half of its launches and 1.9 ms in the other
-# half, against 2.0 ms on one thread (benchmarks/bench_keep_awake.py). OpenMP, which SPlisHSPlasH
+# half, against 2.0 ms on one thread. OpenMP, which SPlisHSPlasH
 # uses, spins between its parallel regions instead. So while a Simulation steps on the CPU, rankine
 # holds a Linux PM QoS request for a CPU wake-up latency of 0 us (/dev/cpu_dma_latency): idle CPUs then
 # poll instead of halting. It is dropped KEEP_AWAKE_IDLE_S after the last step ends (a script that
@@ -162,7 +162,7 @@ KEEP_AWAKE_IDLE_S = 0.5
 
 class _KeepAwake:
     def __init__(self):
-        self.enabled = os.environ.get("RANKINE_KEEP_AWAKE", "1") != "0"
+        self.enabled = os.environ.get("RANKINE_KEEP_AWAKE", "0") == "1"
         self.lock = threading.Lock()
         self.fd: int | None = None
         self.pid = os.getpid()

@@ -1,8 +1,8 @@
 """Command line: thin; parses, calls the library, returns an exit code.
 
-  rankine run SCENE -o OUT [--until T] [--steps N] [--arch cpu|cuda] [--threads N] [--no-keep-awake]
+  rankine run SCENE -o OUT [--until T] [--steps N] [--arch cpu|cuda] [--threads N] [--keep-awake]
               [--set KEY=VALUE]... [--resume] [--force] [--quiet] [--no-preview]
-  rankine resume OUT [--until T] [--steps N] [--arch cpu|cuda] [--threads N] [--no-keep-awake] [--force] [--quiet]
+  rankine resume OUT [--until T] [--steps N] [--arch cpu|cuda] [--threads N] [--keep-awake] [--force] [--quiet]
                  [--no-preview]
   rankine surface OUT [--format ply|obj|vtk|vtu] [--frames A:B:S] [--smoothing-length L] [--cube-size C]
                   [--iso I] [--smoothing-iters N] [--quiet]
@@ -45,8 +45,9 @@ def _positive_int(text: str) -> int:
     return n
 
 
-KEEP_AWAKE_HELP = ("let idle CPUs sleep while stepping (by default rankine asks Linux for a 0 us CPU wake-up "
-                   "latency while it steps on the CPU, where it may: /dev/cpu_dma_latency)")
+KEEP_AWAKE_HELP = ("ask Linux for a 0 us CPU wake-up latency while stepping on the CPU (/dev/cpu_dma_latency, "
+                   "where it may: a machine-wide power setting, held only while stepping; faster on virtual "
+                   "machines whose idle cores wake late; default off, or RANKINE_KEEP_AWAKE=1)")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -59,7 +60,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--steps", type=int, help="number of steps to run")
     r.add_argument("--arch", choices=["cpu", "cuda"], default="cpu", help="compute backend (default cpu)")
     r.add_argument("--threads", type=_positive_int, default=None, help="CPU threads (default: all cores)")
-    r.add_argument("--no-keep-awake", action="store_true", help=KEEP_AWAKE_HELP)
+    r.add_argument("--keep-awake", action="store_true", help=KEEP_AWAKE_HELP)
     r.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scene key, e.g. Configuration.particleRadius=0.03 (repeatable)")
     r.add_argument("--resume", action="store_true", help="continue the run in OUT from its newest checkpoint")
@@ -74,7 +75,7 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--steps", type=int, help="number of further steps (default: to the run's own end)")
     c.add_argument("--arch", choices=["cpu", "cuda"], default="cpu", help="compute backend (default cpu)")
     c.add_argument("--threads", type=_positive_int, default=None, help="CPU threads (default: all cores)")
-    c.add_argument("--no-keep-awake", action="store_true", help=KEEP_AWAKE_HELP)
+    c.add_argument("--keep-awake", action="store_true", help=KEEP_AWAKE_HELP)
     c.add_argument("--force", action="store_true", help="resume even if the checkpoint's scene hash differs")
     c.add_argument("--quiet", action="store_true", help="no progress bar")
     c.add_argument("--no-preview", action="store_true", help="skip preview.png")
@@ -90,7 +91,8 @@ def _parser() -> argparse.ArgumentParser:
     d = sub.add_parser("render", help="pictures (PNG per frame) and a movie (MP4) of a run")
     d.add_argument("out", help="run directory")
     d.add_argument("--surface", action="store_true", help="draw the surface meshes (made when missing) instead of particles")
-    d.add_argument("--color", default="speed", help="speed (default), vorticity or density")
+    from .post.render import COLORS
+    d.add_argument("--color", default="speed", choices=list(COLORS), help="speed (default), vorticity or density")
     d.add_argument("--camera", help="iso (default), front, side, top, or X,Y,Z[:FX,FY,FZ] (position[:focal point], m)")
     d.add_argument("--fps", type=float, help="movie frames per second (default: the run's dataExportFPS, real time)")
     d.add_argument("--size", default="1280x720", help="picture size WxH in pixels (1280x720)")
@@ -104,7 +106,7 @@ def _parser() -> argparse.ArgumentParser:
     m.add_argument("-o", "--output", required=True, help="directory for grid.png, curves.png, summary.csv")
     m.add_argument("--times", help="simulated times of the grid's columns, T1,T2,... [s] (default: evenly spaced)")
     m.add_argument("--columns", type=_positive_int, default=4, help="number of times when --times is not given (4)")
-    m.add_argument("--color", default="speed", help="speed (default), vorticity or density")
+    m.add_argument("--color", default="speed", choices=list(COLORS), help="speed (default), vorticity or density")
     m.add_argument("--camera", help="as for render")
     m.add_argument("--surface", action="store_true", help="surfaces instead of particles")
     m.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -246,7 +248,7 @@ def _cmd_run(a) -> int:
         print("rankine: methods: " + ", ".join(f"{k} {v}" for k, v in methods_in_use(loaded.scene).items()),
               file=sys.stderr)
     check_output_dir(a.out, loaded, a.force, a.resume)
-    backend.init(a.arch, threads=a.threads, keep_awake=not a.no_keep_awake)
+    backend.init(a.arch, threads=a.threads, keep_awake=True if a.keep_awake else None)
     until, steps = (a.until, a.steps) if a.resume else end_condition(loaded, a.until, a.steps)
     t0 = time.perf_counter()
     stop = StopOnSignal()
@@ -263,7 +265,7 @@ def _cmd_resume(a) -> int:
     from .io.checkpoint import StopOnSignal
 
     _check_end(a)
-    backend.init(a.arch, threads=a.threads, keep_awake=not a.no_keep_awake)
+    backend.init(a.arch, threads=a.threads, keep_awake=True if a.keep_awake else None)
     t0 = time.perf_counter()
     stop = StopOnSignal()
     with _Signals(stop):

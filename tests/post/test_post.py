@@ -93,10 +93,14 @@ def test_render_surface_and_colour_choices_through_the_cli(runs, tmp_path, capsy
     assert len(list((tmp_path / "d").glob("frame_*.png"))) == 3 and (tmp_path / "d" / "movie.mp4").exists()
     capsys.readouterr()
     for bad, msg in ((["--color", "vorticity"], "no 'vorticity' array"), (["--size", "301x200"], "must be even"),
-                     (["--camera", "1,2"], "--camera '1,2'"), (["--color", "pressure"], "choose one of")):
+                     (["--camera", "1,2"], "--camera '1,2'"), (["--color", "pressure"], "invalid choice: 'pressure'")):
         assert main(["render", str(runs[0]), "--quiet", *bad]) == 2
         err = capsys.readouterr().err
         assert msg in err and "Traceback" not in err, err
+    # compare checks its colour before it reads any run (it exited 3, an internal error, before)
+    assert main(["compare", str(runs[0]), str(runs[1]), "-o", str(tmp_path / "c"), "--color", "pressure"]) == 2
+    err = capsys.readouterr().err
+    assert "invalid choice: 'pressure'" in err and "Traceback" not in err, err
     assert main(["render", str(tmp_path / "nothing")]) == 2
     assert "not a rankine run directory" in capsys.readouterr().err
 

@@ -48,11 +48,14 @@ def test_paper_scene_runs_at_ci_scale(name):
         if ld.scene.RigidBodies[i].isWall:
             continue
         assert inside_mesh(x, v, f).min() > 0, f"fluid inside body {i}"
-    # inside the tank/channel
+    # inside the tank/channel: the walls' samples sit 1.2 r behind its surface, where fluid at rest keeps
+    # its centre r in front; a particle pressed against a wall may pass the surface by a fraction of r
+    # (measured: 0.05 r in the tunnel at CI scale) but never the half radius, let alone the samples
     tank = ld.scene.RigidBodies[0]
     lo = np.asarray(tank.translation) - 0.5 * np.asarray(tank.scale)
     hi = np.asarray(tank.translation) + 0.5 * np.asarray(tank.scale)
-    assert np.all(x > lo) and np.all(x < hi)
+    r = cfg.particleRadius
+    assert np.all(x > lo - 0.5 * r) and np.all(x < hi + 0.5 * r)
     # the density solve converged in every step
     for st in rows:
         assert st["pressure_iterations"] < cfg.DFSPH.maxIterations

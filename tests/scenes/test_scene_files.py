@@ -15,7 +15,8 @@ def test_splishsplash_scene_runs_unchanged(data_dir):
     loaded = load_scene(data_dir / "scenes" / "DamBreakModel.json")
     cfg = loaded.scene.Configuration
     assert cfg.simulationMethod == "dfsph" and cfg.DFSPH.maxError == 0.05 and cfg.cflFactor == 1
-    assert any("volume_maps" in w and "Akinci" in w for w in loaded.warnings)
+    assert any("boundaryHandlingMethod 2 Bender et al. 2019 is not implemented" in w and "Akinci" in w
+               for w in loaded.warnings)
     assert not any("unknown key" in w for w in loaded.warnings)
     sim = rankine.build(loaded)
     assert sim.fluid.n == 10 * 16 * 12 and sim.boundary.n > 0

@@ -67,6 +67,7 @@ def test_without_access_or_turned_off_nothing_is_requested_and_results_are_the_s
         sim_a.step()
     monkeypatch.setattr(backend, "KEEP_AWAKE_DEVICE", str(tmp_path / "missing" / "cpu_dma_latency"))
     fresh = backend._KeepAwake()
+    fresh.enabled = True                           # asked for, but the device is missing
     monkeypatch.setattr(backend, "_awake", fresh)
     sim_b = rankine.build("dam_break", SMALL)
     for _ in range(5):
@@ -76,18 +77,23 @@ def test_without_access_or_turned_off_nothing_is_requested_and_results_are_the_s
     device = tmp_path / "cpu_dma_latency"
     device.write_bytes(b"")
     monkeypatch.setattr(backend, "KEEP_AWAKE_DEVICE", str(device))
-    off = backend._KeepAwake()
+    monkeypatch.delenv("RANKINE_KEEP_AWAKE", raising=False)
+    off = backend._KeepAwake()                     # the default: off (a machine-wide setting, only when asked)
     monkeypatch.setattr(backend, "_awake", off)
-    backend.init("cpu", keep_awake=False)          # as `rankine run --no-keep-awake` does
+    backend.init("cpu")                            # as `rankine run` without --keep-awake does
     rankine.build("dam_break", SMALL).step()
     assert backend.keep_awake_status() == "off" and not _open_to(device) and device.read_bytes() == b""
 
 
 def test_the_cli_reports_the_request(awake, tmp_path, capsys):
     from rankine.cli import main
+    awake.enabled = False
     rc = main(["run", "dam_break", "-o", str(tmp_path / "o"), "--steps", "2", "--quiet", "--no-preview",
-               "--no-keep-awake", "--set", "Configuration.particleRadius=0.04"])
+               "--set", "Configuration.particleRadius=0.04"])
     out = capsys.readouterr().out
     assert rc == 0
     expected = "CPU wake-up latency request: off" if backend.arch() == "cpu" else "output in"
     assert expected in out
+    rc = main(["run", "dam_break", "-o", str(tmp_path / "o2"), "--steps", "2", "--quiet", "--no-preview",
+               "--keep-awake", "--set", "Configuration.particleRadius=0.04"])
+    assert rc == 0 and awake.enabled                # --keep-awake asks for it

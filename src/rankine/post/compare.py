@@ -52,9 +52,7 @@ def _times(runs: list[RunDir], times: list[float] | None, columns: int) -> list[
 def grid(runs: list[RunDir], labels: list[str], path: Path, times=None, columns: int = 4, color: str = "speed",
          camera: str | None = None, cell=(480, 320), surface: bool = False, progress=None) -> Path:
     """The picture grid (rows: runs, columns: times)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure         # no pyplot: no backend switch, no global state
 
     ts = _times(runs, times, columns)
     picks = [[r.nearest(t) for t in ts] for r in runs]
@@ -77,7 +75,8 @@ def grid(runs: list[RunDir], labels: list[str], path: Path, times=None, columns:
         pl.close()
     rows, cols = len(runs), len(ts)
     height = 2.3 * rows + 0.9                    # 0.9 in at the bottom for the colour bar
-    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, height), squeeze=False)
+    fig = Figure(figsize=(3.2 * cols, height))
+    axes = fig.subplots(rows, cols, squeeze=False)
     for i in range(rows):
         for j in range(cols):
             ax = axes[i][j]
@@ -96,17 +95,17 @@ def grid(runs: list[RunDir], labels: list[str], path: Path, times=None, columns:
     fig.colorbar(cm.ScalarMappable(mcolors.Normalize(lo, hi), FLUID_CMAP), cax=bar_ax, orientation="horizontal",
                  label=COLORS[color][1])
     fig.savefig(path, dpi=110, format="png")
-    plt.close(fig)
     return path
 
 
 def curves(runs: list[RunDir], labels: list[str], path: Path) -> Path:
     import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
 
-    fig, axes = plt.subplots(len(CURVES), 1, figsize=(8, 2.2 * len(CURVES)), sharex=True)
-    palette = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    fig = Figure(figsize=(8, 2.2 * len(CURVES)))
+    axes = fig.subplots(len(CURVES), 1, sharex=True)
+    palette = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
     top = {}
     for k, (r, label) in enumerate(zip(runs, labels)):
         st = r.stats()
@@ -125,12 +124,11 @@ def curves(runs: list[RunDir], labels: list[str], path: Path) -> Path:
         ax.grid(alpha=0.3)
         if col in top and top[col] > 0:
             ax.set_ylim(0, top[col])
-    handles = [plt.Line2D([], [], color=palette[k % len(palette)], label=lab) for k, lab in enumerate(labels)]
+    handles = [Line2D([], [], color=palette[k % len(palette)], label=lab) for k, lab in enumerate(labels)]
     axes[0].legend(handles=handles, fontsize=7, loc="best")
     axes[-1].set_xlabel("simulated time [s]")
     fig.tight_layout()
     fig.savefig(path, dpi=110, format="png")
-    plt.close(fig)
     return path
 
 

@@ -15,14 +15,13 @@ def side_view_axes(gravity) -> tuple[int, int]:
 
 
 def write_preview(path: Path, sim, title: str = "") -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure         # no pyplot: no backend switch, no global state
 
     a, b = side_view_axes(sim.gravity)
     x = sim.positions()
     speed = np.linalg.norm(sim.velocities(), axis=1)
-    fig, ax = plt.subplots(figsize=(8, 5), dpi=120)
+    fig = Figure(figsize=(8, 5), dpi=120)
+    ax = fig.subplots()
     bx = sim.boundary_positions()
     if len(bx):
         ax.scatter(bx[:, a], bx[:, b], s=0.2, c="0.75", linewidths=0)
@@ -35,4 +34,3 @@ def write_preview(path: Path, sim, title: str = "") -> None:
     ax.set_title(title or f"t = {sim.t:.3f} s, {sim.fluid.n} particles")
     fig.tight_layout()
     fig.savefig(path, format="png")
-    plt.close(fig)

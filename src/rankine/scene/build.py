@@ -245,20 +245,12 @@ def default_domain(x, bx, r: float, gravity):
 
 
 def turbulence_model(material, spacing: float):
-    """The material's vorticity method as a stage, or None."""
-    from ..turbulence.micropolar_bender2017 import Micropolar
-    from ..turbulence.rankine_wang2020 import RankineRefinement
-    from ..turbulence.vorticity_confinement import VorticityConfinement
-    from ..turbulence.vorticity_refinement_liu2021 import VorticityRefinement
+    """The material's vorticity method as a stage (registered by name in turbulence/), or None."""
+    from .. import turbulence  # noqa: F401  (importing it registers the models)
 
-    method, p = material.vorticityMethod, material.vorticity_params()
-    if method == "none":
+    if material.vorticityMethod == "none":
         return None
-    if method == "rankine":
-        return RankineRefinement(p, spacing, material.viscosity if material.viscosityMethod == "standard" else 0.0)
-    if method == "vorticity_refinement":
-        return VorticityRefinement(p, spacing)
-    return {"micropolar": Micropolar, "vorticity_confinement": VorticityConfinement}[method](p)
+    return registry.get("turbulence", material.vorticityMethod).from_material(material, spacing)
 
 
 def stages_for(scene, material) -> list:

@@ -23,7 +23,8 @@ class SceneError(ValueError):
     """A scene that cannot be run, with a message for people."""
 
 
-# SPlisHSPlasH keys that mean something there but nothing (yet) here; accepted without warning.
+# SPlisHSPlasH keys that mean something there but nothing (yet) here: accepted, and listed in one
+# warning ("keys without effect") so that a scene never seems to do what it does not.
 KNOWN_IGNORED = {
     "Configuration": {"numberOfStepsPerRenderUpdate", "velocityUpdateMethod",
                       "enableZSort", "enableRigidBodyExport", "enableRigidBodyVTKExport", "renderWalls", "cameraPosition", "cameraLookat", "pause", "pauseAt",
@@ -35,7 +36,7 @@ KNOWN_IGNORED = {
     "FluidBlocks": {"visMesh", "mode"},
     "FluidModels": {"visMesh", "mode", "resolutionSDF", "denseMode"},
     "Emitters": {"useBoundary"},
-    "": {"Simulation", "cameraPosition", "cameraLookat", "description", "variants"},
+    "": {"Simulation", "cameraPosition", "cameraLookat"},
 }
 # flat solver keys that SPlisHSPlasH puts straight into Configuration
 
@@ -180,6 +181,10 @@ def _normalise(data: dict) -> dict:
             if mine:
                 _into_block(cfg, name, mine)
         rho0 = cfg.get("density0")
+        if rho0 is not None and "Materials" not in data:           # the default material gets it
+            ids = [b.get("id", "Fluid") for k in ("FluidBlocks", "FluidModels", "Emitters")
+                   for b in (data.get(k) or []) if isinstance(b, dict)]
+            data["Materials"] = [{"id": ids[0] if ids else "Fluid"}]
         if rho0 is not None and isinstance(data.get("Materials"), list):
             for m in data["Materials"]:
                 if isinstance(m, dict):
@@ -219,21 +224,26 @@ def _format_validation(exc: ValidationError, source: str) -> str:
     return f"{source}: " + "; ".join(lines)         # one line, every problem of the file
 
 
-def _unknown_keys(model, path: str, section: str, out: list[str]):
-    """Warn about keys no model field or KNOWN_IGNORED entry explains."""
+def _unknown_keys(model, path: str, section: str, out: list[str], no_effect: list[str]):
+    """Warn about keys no model field explains: unknown ones, and SPlisHSPlasH's (KNOWN_IGNORED) that
+    have no effect here (collected in ``no_effect``)."""
     from pydantic import BaseModel
 
-    ignored = KNOWN_IGNORED.get(section, set()) | (set(spl.BLOCKS) if section == "Materials" else set())
+    ignored = KNOWN_IGNORED.get(section, set())
+    blocks = set(spl.BLOCKS) if section == "Materials" else set()      # warned about by _unselected_blocks
     for k in getattr(model, "model_extra", None) or {}:
-        if k not in ignored and k != "comment":          # "comment": free text anywhere
-            out.append(f"unknown key {path + '.' if path else ''}{k} (ignored)")
+        where = f"{path + '.' if path else ''}{k}"
+        if k in ignored:
+            no_effect.append(where)
+        elif k not in blocks and k not in ("comment", "description", "variants"):   # free text anywhere
+            out.append(f"unknown key {where} (ignored)")
     for name in type(model).model_fields:
         val = getattr(model, name)
         sub = f"{path}.{name}" if path else name
         items = list(enumerate(val)) if isinstance(val, list) else [(None, val)]
         for i, item in items:
             if isinstance(item, BaseModel):
-                _unknown_keys(item, sub if i is None else f"{sub}.{i}", name, out)
+                _unknown_keys(item, sub if i is None else f"{sub}.{i}", name, out, no_effect)
 
 
 def _unsupported(scene: Scene, source: str, warnings: list[str]):
@@ -372,6 +382,9 @@ def load_scene(source: str | Path | dict, overrides: Iterable[str] | dict | None
         scene = Scene.model_validate(norm)
     except ValidationError as exc:
         raise SceneError(_format_validation(exc, name)) from None
-    _unknown_keys(scene, "", "", warnings)
+    no_effect: list[str] = []
+    _unknown_keys(scene, "", "", warnings, no_effect)
+    if no_effect:
+        warnings.append("SPlisHSPlasH keys without effect in rankine (accepted, ignored): " + ", ".join(no_effect))
     _unsupported(scene, name, warnings)
     return LoadedScene(scene=scene, base_dir=base, source=name, warnings=warnings, raw=data)

@@ -193,11 +193,6 @@ class Material(_Block):
     def _other_methods(cls, v, info):
         return method_name(v, info.field_name)
 
-    def vorticity_params(self):
-        """The parameter block of the selected vorticity method (None for 'none')."""
-        cls = VORTICITY_PARAMS.get(self.vorticityMethod)
-        return next((getattr(self, n) for n, f in type(self).model_fields.items() if f.annotation is cls), None)
-
 
 class FluidBlock(_Block):
     id: str = "Fluid"

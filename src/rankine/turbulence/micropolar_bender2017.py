@@ -23,6 +23,7 @@ import quadrants as qd
 from ..kernels.cubic_spline import grad_w, w
 from ..neighbors.grid import PairIndex
 from ..particles.container import FieldSpec
+from ..registry import register
 from .vorticity import AccelerationWork, work_terms
 
 
@@ -65,12 +66,18 @@ def _kernel_integrate(n: qd.i32, dt: qd.f32, alpha: qd.template(), omega: qd.tem
         omega[i] += dt * alpha[i]
 
 
+@register("turbulence", "micropolar")
 class Micropolar:
     """[BKKW17] as an acceleration-writing non-pressure stage. ``params``: "Bender et al. 2017"."""
 
     name = "micropolar"
     writes = "acceleration"
     vorticity_field = "vorticity"
+
+    @classmethod
+    def from_material(cls, material, spacing: float):
+        """The stage for a material whose vorticityMethod is this model (build.py)."""
+        return cls(material.micropolar)
 
     def __init__(self, params):
         self.nu_t = float(params.vorticity)

@@ -56,6 +56,7 @@ import quadrants as qd
 from ..kernels.cubic_spline import w
 from ..neighbors.grid import PairIndex
 from ..particles.container import FieldSpec
+from ..registry import register
 from .vorticity import CUTOFF_BAND, VorticityRestoring, dissipated_vorticity, ideal_and_actual, stable_diffusion
 
 vec3 = qd.types.vector(3, qd.f32)
@@ -171,10 +172,17 @@ def _kernel_induced_velocity(n: qd.i32, x: qd.template(), nbr: PairIndex, off: q
     return e
 
 
+@register("turbulence", "rankine")
 class RankineRefinement(VorticityRestoring):
     """[P] as a velocity-writing non-pressure stage. ``params``: the scene's "Wang et al. 2020" block."""
 
     name = "rankine"
+
+    @classmethod
+    def from_material(cls, material, spacing: float):
+        """The stage for a material whose vorticityMethod is this model (build.py): eq. 2's nu defaults to
+        the material's kinematic viscosity with the standard viscosity model."""
+        return cls(material.rankine, spacing, material.viscosity if material.viscosityMethod == "standard" else 0.0)
 
     def __init__(self, params, spacing: float, material_viscosity: float = 0.0):
         super().__init__()

@@ -23,6 +23,7 @@ import quadrants as qd
 from ..kernels.cubic_spline import grad_w
 from ..neighbors.grid import PairIndex
 from ..particles.container import FieldSpec
+from ..registry import register
 from .vorticity import AccelerationWork, compute_curl, work_terms
 
 
@@ -48,12 +49,18 @@ def _kernel_confinement(n: qd.i32, x: qd.template(), m: qd.template(), rho: qd.t
     return work
 
 
+@register("turbulence", "vorticity_confinement")
 class VorticityConfinement:
     """[FSJ01]/[MM13] as an acceleration-writing stage. ``params``: the "Vorticity confinement" block."""
 
     name = "vorticity_confinement"
     writes = "acceleration"
     vorticity_field = "vorticity"
+
+    @classmethod
+    def from_material(cls, material, spacing: float):
+        """The stage for a material whose vorticityMethod is this model (build.py)."""
+        return cls(material.confinement)
 
     def __init__(self, params):
         self.eps = float(params.vorticity)

@@ -27,6 +27,7 @@ import quadrants as qd
 
 from ..neighbors.grid import PairIndex
 from ..particles.container import FieldSpec
+from ..registry import register
 from .vorticity import CUTOFF_BAND, VorticityRestoring, add_velocity, compute_curl, stable_diffusion
 
 EPS_R = 0.1   # regulariser 0.1 h in the Biot-Savart denominator
@@ -48,10 +49,16 @@ def _kernel_stream(n: qd.i32, x: qd.template(), m: qd.template(), rho: qd.templa
         psi[i] = c * s
 
 
+@register("turbulence", "vorticity_refinement")
 class VorticityRefinement(VorticityRestoring):
     """[LWB+21] as a velocity-writing stage. ``params``: the "Liu et al. 2021" block."""
 
     name = "vorticity_refinement"
+
+    @classmethod
+    def from_material(cls, material, spacing: float):
+        """The stage for a material whose vorticityMethod is this model (build.py)."""
+        return cls(material.refinement, spacing)
 
     def __init__(self, params, spacing: float):
         super().__init__()
