@@ -3,7 +3,7 @@
 Usage:
   python benchmarks/bench_turbulence.py cost   [--radius 0.0063] [--warmup 100] [--steps 60] [--models none,rankine,...]
                                                [--no-splishsplash]
-  python benchmarks/bench_turbulence.py curves [--radius 0.0063] [--until 1.0] [--out benchmarks/curves] [--models ...]
+  python benchmarks/bench_turbulence.py curves [--radius 0.0063] [--until 1.0] [--out benchmarks/results/turbulence_curves] [--models ...]
                                                [--splishsplash]
 
 Models are named as the material's vorticityMethod, with block entries after '@' joined by '+'
@@ -201,7 +201,7 @@ def curves(a, tmp, env):
     out.mkdir(parents=True, exist_ok=True)
     results = {}
     models = a.models.split(",")
-    for model in models:
+    for model in ([] if a.no_rankine else models):
         res = _run(RANKINE_CURVES, [str(_scene_file(tmp, a.radius, model, False)), str(a.until),
                                     str(out / f"{model}.csv")], env)
         results[model] = res.get("rows", [])
@@ -253,9 +253,10 @@ def main():
     ap.add_argument("--warmup", type=int, default=100,
                     help="cost: untimed steps first (0.2 s of the column's collapse)")
     ap.add_argument("--until", type=float, default=1.0)
-    ap.add_argument("--out", default=str(HERE / "curves"))
+    ap.add_argument("--out", default=str(HERE / "results" / "turbulence_curves"))
     ap.add_argument("--models", default=",".join(MODELS), help="the models to run (cost: none must be among them)")
     ap.add_argument("--no-splishsplash", action="store_true", help="cost: rankine only")
+    ap.add_argument("--no-rankine", action="store_true", help="curves: SPlisHSPlasH's runs only (with --splishsplash)")
     ap.add_argument("--splishsplash", action="store_true",
                     help="curves: also SPlisHSPlasH 2.19's models on the same scene (its energy added is not known: nan)")
     a = ap.parse_args()
