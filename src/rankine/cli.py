@@ -346,6 +346,7 @@ def _cmd_sweep(a) -> int:
 def main(argv=None) -> int:
     from .api import OutputExistsError
     from .backend import BackendError
+    from .extras import MissingExtra
     from .io.checkpoint import RunInterrupted
     from .scene.load import SceneError
     from .sim.simulation import InstabilityError
@@ -362,7 +363,7 @@ def main(argv=None) -> int:
     except _UsageError as exc:
         print(f"rankine: error: {exc}", file=sys.stderr)
         return 2
-    except (SceneError, OutputExistsError, BackendError, ValueError) as exc:
+    except (SceneError, OutputExistsError, BackendError, MissingExtra, ValueError) as exc:
         print(f"rankine: error: {exc}", file=sys.stderr)
         return 2
     except InstabilityError as exc:

@@ -107,3 +107,23 @@ def test_cuda_without_gpu_fails_clearly():
     if has_gpu:
         pytest.skip("a GPU is present")
     assert r.returncode == 2 and "no usable CUDA GPU" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_command_that_needs_an_extra_names_it(tmp_path, capsys, monkeypatch):
+    """A plain install has no pyvista, pysplashsurf or dask: render, surface and sweep say which extra
+    brings them (exit 2), and `rankine run` needs none of them."""
+    import sys
+
+    from rankine.cli import main
+
+    out = tmp_path / "run"
+    assert main(["run", "dam_break", "-o", str(out), "--steps", "2", "--quiet",
+                 "--set", "Configuration.particleRadius=0.04", "--set", "Configuration.dataExportFPS=1000"]) == 0
+    assert (out / "preview.png").exists()                  # the preview is matplotlib's, in the core
+    capsys.readouterr()
+    for module, argv, extra in (("pyvista", ["render", str(out), "--frames", "0", "--no-movie"], "render"),
+                                ("pysplashsurf", ["surface", str(out), "--frames", "0"], "surface")):
+        monkeypatch.setitem(sys.modules, module, None)     # as if not installed
+        assert main(argv + ["--quiet"]) == 2
+        err = capsys.readouterr().err
+        assert f"pip install 'rankine[{extra}]'" in err and "Traceback" not in err, err

@@ -68,6 +68,7 @@ def _inner(run):
     return inner, H
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("solver", ["dfsph", "iisph", "wcsph"])
 def test_settled_tank_matches_hydrostatic_pressure(solver):
     run = settled(solver, 0.05 if solver == "iisph" else None)    # IISPH: see the module docstring

@@ -178,6 +178,7 @@ def test_labels_name_only_what_differs_and_skip_unused_model_blocks(tmp_path):
                                  "vorticity=0.2, vorticityMethod=micropolar", "vorticity=0.4, vorticityMethod=micropolar"]
 
 
+@pytest.mark.slow
 def test_sweep_on_a_local_dask_cluster(tmp_path, capsys):
     rc = main(["sweep", "dam_break", "--vary", "Materials.0.viscosity=0.01,0.02", "--vary", "Configuration.speedLimit=0,0.05",
                "-o", str(tmp_path), "--set", "Configuration.particleRadius=0.05", "--until", "0.1", "--workers", "2"])

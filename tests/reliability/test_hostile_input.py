@@ -123,6 +123,7 @@ def assert_clean(rc, err):
 
 
 # 50 fixed examples (about 0.7 s each; the suite has a 20-minute budget): RANKINE_FUZZ=random draws new ones
+@pytest.mark.slow
 @settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=FIXED_EXAMPLES)
 @given(text=scenes(), overrides=sets)
 def test_fuzzed_scene_files_and_set_values_give_success_or_a_clean_error(workdir, text, overrides):
@@ -175,6 +176,7 @@ def typed_scenes(draw):
     return json.dumps(scene)
 
 
+@pytest.mark.slow
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=FIXED_EXAMPLES)
 @given(text=typed_scenes())
 def test_fuzzed_well_typed_scenes_run_or_stop_cleanly(workdir, text):

@@ -30,6 +30,7 @@ print(json.dumps({"same": bool(np.array_equal(base, run("rankine", 0.0))),
 '''
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("solver", ["dfsph", "iisph"])
 def test_beta_zero_is_bit_identical_to_no_model(solver):
     env = dict(os.environ, OMP_NUM_THREADS="1")

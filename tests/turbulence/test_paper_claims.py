@@ -53,6 +53,7 @@ def _vortex(solver: str, beta: float, T: float = 1.5, delta_omega: str = "lost")
     return ek0, np.array(rows)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("solver", ["dfsph", "iisph"])
 def test_c1_the_refinement_gives_back_lost_energy_more_with_more_beta(solver):
     runs = {b: _vortex(solver, b) for b in BETAS}

@@ -68,6 +68,7 @@ def _tank_tail_energy(solver: str, model: str, seed: int = 0) -> float:
     return float(np.mean(eks))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("solver", ["dfsph", "iisph"])
 @pytest.mark.parametrize("model", MODELS)
 def test_s1_models_add_no_energy_to_a_settled_tank(solver, model):

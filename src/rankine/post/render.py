@@ -33,8 +33,10 @@ class RenderError(RunDirError):
 
 
 def _pyvista():
+    from ..extras import require
+
     os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")   # no X server needed
-    import pyvista as pv
+    pv = require("pyvista", "render")
 
     pv.OFF_SCREEN = True
     return pv
@@ -244,8 +246,10 @@ def render_run(out, surface: bool = False, color: str = "speed", camera: str | N
 
 def write_movie(pngs: list[Path], path: Path, fps: float) -> Path:
     """H.264 MP4 of PNG pictures of one size (imageio-ffmpeg's own ffmpeg binary)."""
-    import imageio_ffmpeg
-    from PIL import Image
+    from ..extras import require
+
+    imageio_ffmpeg = require("imageio_ffmpeg", "render")
+    Image = require("PIL.Image", "render")
 
     def rgb(p):
         return np.asarray(Image.open(p).convert("RGB"))

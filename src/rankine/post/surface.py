@@ -39,7 +39,9 @@ class SurfaceParams:
 def reconstruct(x: np.ndarray, radius: float, attributes: dict[str, np.ndarray] | None = None,
                 params: SurfaceParams = SurfaceParams(), rest_density: float = 1000.0):
     """(vertices, triangles, {name: per-vertex array}) of the fluid surface around particles x."""
-    import pysplashsurf
+    from ..extras import require
+
+    pysplashsurf = require("pysplashsurf", "surface")
 
     x = np.ascontiguousarray(x, dtype=np.float64)
     attrs = {k: np.ascontiguousarray(v, dtype=np.float64) for k, v in (attributes or {}).items()}

@@ -117,7 +117,10 @@ def _progress_of(v: Variant) -> str:
 def sweep(scene: str, vary: list[str], dest, sets=(), until=None, steps=None, scheduler: str | None = None,
           workers: int | None = None, compare_runs: bool = True, stream=sys.stderr, poll: float = 5.0):
     """Run every combination on Dask; returns (variants, results {out: (rc, wall, message)})."""
-    from dask.distributed import Client, LocalCluster, as_completed
+    from ..extras import require
+
+    distributed = require("dask.distributed", "sweep")
+    Client, LocalCluster, as_completed = distributed.Client, distributed.LocalCluster, distributed.as_completed
 
     dest = Path(dest).resolve()
     table = variants(parse_vary(list(vary)), dest)
