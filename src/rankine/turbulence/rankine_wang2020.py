@@ -235,7 +235,8 @@ class RankineRefinement(VorticityRestoring):
             return
         f, nb = sim.fluid, sim.neighbors
         ideal_and_actual(sim, dt, nu, self.eq2, "omega_ideal", "omega_act")
-        _kernel_energy_lost(f.n, f["x"], f["v"], f["m"], self._g(sim), f["mechanical_energy"], f["energy_lost"])
+        if self.limit_energy:             # energy_cap is read only with the ledger on (it is 0 otherwise)
+            _kernel_energy_lost(f.n, f["x"], f["v"], f["m"], self._g(sim), f["mechanical_energy"], f["energy_lost"])
         _kernel_lost(f.n, f["x"], f["V"], nb.ff.nbr, nb.ff.span, sim.h, f["omega_ideal"], f["omega_act"],
                      f["energy_lost"], f["delta_omega"], f["energy_cap"])
 
