@@ -39,7 +39,7 @@ def test_splishsplash_flat_micropolar_keys_run_unchanged():
     (1, "micropolar", "micropolar", "Bender et al. 2017", {"vorticity": 0.2}, "nu_t", 0.2),
     (2, "vorticity_confinement", "vorticity_confinement", "Vorticity confinement",
      {"vorticity": 0.3, "splishsplashSign": True}, "sign", -1.0),
-    (3, "vorticity_refinement", "vorticity_refinement", "Liu et al. 2021", {"kinetmaticViscosity": 0.02}, "nu", 0.02),
+    (3, "vorticity_refinement", "vorticity_refinement", "Liu et al. 2021", {"kinetmaticViscosity": 0.02}, "nu_ideal", 0.02),
     ("rankine", "rankine", "rankine", "Wang et al. 2020", {"beta": 0.4, "kinematicViscosity": 0.03}, "beta", 0.4),
 ])
 def test_methods_by_id_or_name_with_their_blocks(method, name, stage, block, params, attr, value):
@@ -92,8 +92,8 @@ def test_fine_resolution_defaults_are_limited_with_a_warning():
     assert "nu dt / d^2 = 0.125" in w[1] and "limited to 0.00536 m^2/s" in w[1], w
     model = rankine.build(ld).turbulence
     assert model.core_radius(0.005) == pytest.approx(0.02 / np.sqrt(4.42), rel=1e-6)
-    assert model.diffusion(0.005) == pytest.approx(0.067 * 0.02 ** 2 / 0.005, rel=1e-6)
-    assert model.diffusion(0.0005) == 0.01                        # small dt: the material's nu, unlimited
+    assert model.ideal_nu(0.005) == pytest.approx(0.067 * 0.02 ** 2 / 0.005, rel=1e-6)
+    assert model.ideal_nu(0.0005) == 0.01                        # small dt: the material's nu, unlimited
     s["Configuration"]["particleRadius"] = 0.025     # d = 0.05: gain 0.80, nu dt / d^2 = 0.02, nothing limited
     assert not any("Wang et al. 2020" in x for x in load_scene(s).warnings)
     s["Materials"][0]["Wang et al. 2020"] = {"beta": 1.0}              # gain 2.2 at dt 5 ms

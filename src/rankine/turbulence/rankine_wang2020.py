@@ -57,7 +57,7 @@ from ..kernels.cubic_spline import w
 from ..neighbors.grid import PairIndex
 from ..particles.container import FieldSpec
 from ..registry import register
-from .vorticity import CUTOFF_BAND, VorticityRestoring, dissipated_vorticity, ideal_and_actual, stable_diffusion
+from .vorticity import CUTOFF_BAND, VorticityRestoring, dissipated_vorticity, ideal_and_actual
 
 vec3 = qd.types.vector(3, qd.f32)
 
@@ -185,15 +185,12 @@ class RankineRefinement(VorticityRestoring):
         return cls(material.rankine, spacing, material.viscosity if material.viscosityMethod == "standard" else 0.0)
 
     def __init__(self, params, spacing: float, material_viscosity: float = 0.0):
-        super().__init__()
+        super().__init__(ideal_viscosity(params, material_viscosity), spacing, params.limitDiffusion)
         self.beta = float(params.beta)
-        self.nu = float(params.kinematicViscosity)
-        self.nu_ideal = ideal_viscosity(params, material_viscosity)
+        self.nu = float(params.kinematicViscosity)          # the core radius's
         self.core = bool(params.core)
         self.eq2 = params.idealModel == "eq2"
         self.limit = bool(params.limitCoreRadius)
-        self.limit_diffusion = bool(params.limitDiffusion)
-        self.spacing = float(spacing)
         self.signed = params.deltaOmega == "signed"
         self.limit_energy = bool(params.limitEnergy) and not self.signed
         self.stats = {"rankine_core_radius": 0.0}
@@ -201,13 +198,6 @@ class RankineRefinement(VorticityRestoring):
     def core_radius(self, dt: float) -> float:
         rc = core_radius(self.beta, self.nu, dt)
         return min(rc, stable_core_radius(self.spacing)) if self.limit else rc
-
-    def diffusion(self, dt: float) -> float:
-        """nu used in eq. 2 (limited unless limitDiffusion is false)."""
-        nu = self.nu_ideal
-        return min(nu, stable_diffusion(self.spacing, dt)) if self.limit_diffusion else nu
-
-    ideal_nu = diffusion
 
     def declare(self, fluid):
         super().declare(fluid)

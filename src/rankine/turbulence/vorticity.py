@@ -185,13 +185,17 @@ class VorticityRestoring:
     step 0, emitted particles at theirs: the flag ``vorticity_fresh`` is 1 until then); each step R1 gives delta_omega, the
     subclass's ``refine(sim, dt)`` turns it into delta_u and adds it to v (returning the kinetic
     energy added), and R5 stores the curl of the refined velocity in omega_prev.
-    Subclasses set ``name`` and ``nu`` and may override ``ideal_nu(dt)`` and ``declare``."""
+    nu of eq. 2 is ``nu_ideal``, limited by ``ideal_nu(dt)`` to the explicit step's stable value unless
+    ``limit_diffusion`` is false. Subclasses set ``name`` and may override ``declare``."""
 
     writes = "velocity"
     vorticity_field = "omega_prev"
     eq2 = True
 
-    def __init__(self):
+    def __init__(self, nu_ideal: float, spacing: float, limit_diffusion: bool):
+        self.nu_ideal = float(nu_ideal)
+        self.spacing = float(spacing)
+        self.limit_diffusion = bool(limit_diffusion)
         self.added = 0.0
         self.stats: dict = {}
 
@@ -208,8 +212,9 @@ class VorticityRestoring:
 
 
     def ideal_nu(self, dt: float) -> float:
-        """nu used in eq. 2."""
-        return self.nu
+        """nu [m^2/s] used in eq. 2: nu_ideal, limited unless limit_diffusion is false."""
+        nu = self.nu_ideal
+        return min(nu, stable_diffusion(self.spacing, dt)) if self.limit_diffusion else nu
 
     def start_fresh(self, sim):
         """omega_prev = curl of the current velocity for the particles flagged fresh."""

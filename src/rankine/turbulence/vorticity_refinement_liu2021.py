@@ -28,7 +28,7 @@ import quadrants as qd
 from ..neighbors.grid import PairIndex
 from ..particles.container import FieldSpec
 from ..registry import register
-from .vorticity import CUTOFF_BAND, VorticityRestoring, add_velocity, compute_curl, stable_diffusion
+from .vorticity import CUTOFF_BAND, VorticityRestoring, add_velocity, compute_curl
 
 EPS_R = 0.1   # regulariser 0.1 h in the Biot-Savart denominator
 
@@ -61,14 +61,8 @@ class VorticityRefinement(VorticityRestoring):
         return cls(material.refinement, spacing)
 
     def __init__(self, params, spacing: float):
-        super().__init__()
+        super().__init__(params.kinematicViscosity, spacing, params.limitDiffusion)
         self.coefficient = float(params.vorticity)
-        self.nu = float(params.kinematicViscosity)
-        self.limit_diffusion = bool(params.limitDiffusion)
-        self.spacing = float(spacing)
-
-    def ideal_nu(self, dt: float) -> float:
-        return min(self.nu, stable_diffusion(self.spacing, dt)) if self.limit_diffusion else self.nu
 
     def declare(self, fluid):
         super().declare(fluid)
