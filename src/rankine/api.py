@@ -7,14 +7,15 @@ the run's status (running, finished, failed, interrupted). ``resume(OUT)`` needs
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import shutil
 from pathlib import Path
 
 from .scene.splishsplash import methods_in_use
 from .io import checkpoint
-from .io.output import (atomic, frame_arrays, remove_frames_from, remove_partial, standard_writers,
-                        truncate_stats, write_static)
+from .io.output import (OutputError, atomic, frame_arrays, remove_frames_from, remove_partial,
+                        standard_writers, truncate_stats, write_static)
 from .io.vtk import write_points_vtu
 from .sim.stability import InstabilityError
 
@@ -105,6 +106,22 @@ def checkpoint_interval(cfg) -> float:
     return 1.0
 
 
+def output_remedy(out: Path, failed: Path) -> str:
+    """What to do after the file ``failed`` of the run in ``out`` could not be written."""
+    out = Path(out)
+    if Path(failed) == out:
+        return "choose another output directory (-o) or make its parent writable, and run the scene again"
+    if not out.is_dir():
+        return (f"the output directory {out} is gone (removed while the run wrote to it, with its checkpoints); "
+                "run the scene again")
+    found = checkpoint.newest(out)
+    if found is None:
+        return f"no checkpoint was written yet: free space (or make {out} writable) and run the scene again"
+    return (f"free space (or make {out} writable) and run `rankine resume {out}`: it continues from the "
+            f"checkpoint at t = {found[2]['t']:.6g} s (step {found[2]['step_count']}) and ends where an "
+            "uninterrupted run ends")
+
+
 def run_to_directory(scene, out, until=None, steps=None, callbacks=(), overrides=None, force=False,
                      preview=True, resume=False, stop=None):
     """Build ``scene`` (anything load_scene takes), run it, write frames, stats, checkpoints and a
@@ -112,13 +129,27 @@ def run_to_directory(scene, out, until=None, steps=None, callbacks=(), overrides
     run is refused (OutputExistsError) unless ``force`` (which deletes it). ``resume=True`` continues from OUT's newest checkpoint instead (the frames
     and stats rows after it are written again, never twice). ``stop``: a checkpoint.StopOnSignal
     the caller's signal handlers set (the run then stops after a complete step, with a checkpoint,
-    raising RunInterrupted)."""
-    from .scene.build import build
+    raising RunInterrupted). A file that cannot be written (full disk, removed or read-only
+    directory) raises OutputError naming it, with what to do; nothing half-written is left under a
+    final name and the newest checkpoint stays intact."""
     from .scene.load import LoadedScene, load_scene
 
     loaded = scene if isinstance(scene, LoadedScene) else load_scene(scene, overrides)
     out = Path(out)
     check_output_dir(out, loaded, force, resume)
+    try:
+        return _run(loaded, out, until, steps, callbacks, force, preview, resume, stop)
+    except OutputError as exc:
+        with contextlib.suppress(OutputError, OSError):
+            info = _read_run(out)
+            if info is not None:
+                _write_run(out, {**info, "status": "output error"})
+        raise exc.with_remedy(output_remedy(out, exc.path)) from None
+
+
+def _run(loaded, out: Path, until, steps, callbacks, force, preview, resume, stop):
+    from .scene.build import build
+
     digest = checkpoint.scene_hash(loaded.scene)
     info = _read_run(out) if resume else None
     if not resume and out.exists():
@@ -127,7 +158,7 @@ def run_to_directory(scene, out, until=None, steps=None, callbacks=(), overrides
     sim = build(loaded)
     next_frame = None
     if resume:
-        path, arrays, meta = checkpoint.newest(out, loaded.warnings)
+        path, arrays, meta = checkpoint.newest(out, loaded.warnings, set_aside=True)
         sim.load_state(arrays, meta)
         next_frame = meta.get("next_frame")
         truncate_stats(out, sim.step_count)

@@ -13,10 +13,14 @@ them is collected (its Simulation is gone), they go to a pool, and the next allo
 type and shape takes one back, zeroed, with its kernels already compiled. A second Simulation of the
 same scene in a process then builds and takes its first step in milliseconds, and makes no new
 field trees. quadrants keeps at most 512 field trees per process (fields allocated between two
-kernel launches share one; a Simulation of new shapes makes about ten): a process that builds many
-Simulations of different sizes (a fuzz test, a resolution sweep in one worker) calls ``reset()``
-between them: it frees every field, pooled or not, and every compiled kernel (kernels reload from
-the on-disk cache), so earlier Simulations must not be used afterwards. Kernels are compiled
+kernel launches share one; a Simulation of new shapes makes about eleven) and the process crashes
+at the 513th. So before each build ``ensure_room()`` checks the count: with fewer than
+TREE_RESERVE left and no field on loan to a living owner (every earlier Simulation is gone), it
+calls ``reset()``, which frees every field, pooled or not, and every compiled kernel (kernels reload
+from the on-disk cache: the next build takes a few seconds); with Simulations still alive it raises
+BackendError saying what to do. ``field()`` refuses (BackendError) to start a tree past the limit,
+so a process never reaches the crash. A process may thus build any number of Simulations of
+different sizes one after another (a fuzz test, a resolution sweep in one worker). Kernels are compiled
 without fast math, so that a kernel instantiated for pooled fields gives the same bits as one for
 fresh fields.
 """
@@ -37,6 +41,36 @@ _state: dict = {}
 _pool: dict[tuple, list] = {}     # (dtype, dim, shape) -> heap of (allocation number, field) of collected owners
 _generation = [0]                 # bumped by reset(): fields of an earlier generation are gone
 _allocated = [0]                  # fields made so far (their allocation numbers)
+_on_loan = [0]                    # fields of this generation whose owner is alive
+TREE_LIMIT = 512                  # quadrants' field trees per process (the 513th crashes it)
+TREE_RESERVE = 64                 # a build starts afresh (reset) with fewer trees than this left
+
+
+class BackendError(RuntimeError):
+    """The requested compute backend cannot be provided."""
+
+
+def trees() -> int:
+    """Field trees quadrants holds in this process (0 before init)."""
+    if not _state:
+        return 0
+    from quadrants.lang import impl
+    return int(impl.get_runtime().prog.get_snode_tree_size())
+
+
+def ensure_room(reserve: int = TREE_RESERVE) -> None:
+    """Before a build: make sure at least ``reserve`` field trees are left (see the module notes)."""
+    used = trees()
+    if used + reserve <= TREE_LIMIT:
+        return
+    collect()
+    if _on_loan[0] == 0:
+        reset()
+        return
+    raise BackendError(f"this process holds {used} of the {TREE_LIMIT} field trees quadrants allows, and "
+                       f"{_on_loan[0]} fields still belong to living Simulations; drop the Simulations you no "
+                       "longer need (`del sim`), so that the next build can start afresh, or build the rest "
+                       "in a new process")
 
 
 def field(dtype, shape: int, owner, dim: int = 1):
@@ -51,6 +85,10 @@ def field(dtype, shape: int, owner, dim: int = 1):
         number, f = heapq.heappop(free)
         _kernel_zero(f)
     else:
+        if trees() >= TREE_LIMIT:
+            raise BackendError(f"quadrants' limit of {TREE_LIMIT} field trees in one process is reached; drop the "
+                               "Simulations you no longer need (`del sim`) before building another, or use a "
+                               "new process")
         number = _allocated[0]
         _allocated[0] += 1
         if dim == 1:
@@ -59,6 +97,7 @@ def field(dtype, shape: int, owner, dim: int = 1):
             f = qd.Matrix.field(3, 3, dtype, shape=shape)
         else:
             f = qd.Vector.field(dim, dtype, shape=shape)
+    _on_loan[0] += 1
     weakref.finalize(owner, _give_back, _generation[0], key, number, f).atexit = False
     return f
 
@@ -72,6 +111,7 @@ def _kernel_zero(f: qd.template()):
 
 def _give_back(generation: int, key: tuple, number: int, f):
     if generation == _generation[0]:
+        _on_loan[0] -= 1
         heapq.heappush(_pool.setdefault(key, []), (number, f))
 
 
@@ -79,10 +119,6 @@ def collect() -> None:
     """Collect unreachable Simulations now (cycles keep them until the garbage collector runs), so
     that their fields are in the pool for the next one."""
     gc.collect()
-
-
-class BackendError(RuntimeError):
-    """The requested compute backend cannot be provided."""
 
 
 def init(arch: str = "cpu", threads: int | None = None, debug: bool = False, keep_awake: bool | None = None) -> str:
@@ -127,6 +163,7 @@ def reset() -> None:
         return
     settings = dict(_state)
     _pool.clear()
+    _on_loan[0] = 0
     _generation[0] += 1
     qd.reset()
     _state.clear()

@@ -15,8 +15,10 @@
   rankine scenes
 
 Exit codes: 0 success, 1 the simulation failed (instability), 2 bad input (scene, option, file),
-130 interrupted (SIGINT / SIGTERM: the run stops after the current step with a checkpoint),
-3 an internal error (a bug: one line, the traceback in a temporary log file).
+3 an internal error (a bug: one line, the traceback in a temporary log file),
+74 an output file could not be written (disk full, quota, directory removed or read-only, I/O
+error; EX_IOERR of sysexits.h: one line naming the file, the cause and what to do),
+130 interrupted (SIGINT / SIGTERM: the run stops after the current step with a checkpoint).
 """
 from __future__ import annotations
 
@@ -24,6 +26,9 @@ import argparse
 import signal
 import sys
 import time
+
+
+EXIT_OUTPUT = 74                 # sysexits.h EX_IOERR
 
 
 class _Parser(argparse.ArgumentParser):
@@ -348,6 +353,7 @@ def main(argv=None) -> int:
     from .backend import BackendError
     from .extras import MissingExtra
     from .io.checkpoint import RunInterrupted
+    from .io.output import OutputError
     from .scene.load import SceneError
     from .sim.simulation import InstabilityError
 
@@ -369,6 +375,18 @@ def main(argv=None) -> int:
     except InstabilityError as exc:
         print(f"rankine: simulation failed: {exc}", file=sys.stderr)
         return 1
+    except OutputError as exc:
+        print(f"rankine: output error: {exc}", file=sys.stderr)
+        return EXIT_OUTPUT
+    except BrokenPipeError:                # `rankine scenes | head`: the reader left
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+    except OSError as exc:                 # a write outside the run's own writers (a tool's output)
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"rankine: output error: {where}{exc.strerror or exc}; free space or fix the directory and run "
+              "the command again", file=sys.stderr)
+        return EXIT_OUTPUT
     except RunInterrupted as exc:
         out = getattr(a, "out", "OUT")
         print(f"rankine: interrupted ({exc}); checkpoint written: `rankine resume {out}` continues", file=sys.stderr)
@@ -376,10 +394,6 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("rankine: interrupted", file=sys.stderr)
         return 130
-    except BrokenPipeError:                # `rankine scenes | head`: the reader left
-        import os
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 0
     except Exception as exc:               # a bug: one line here, the traceback in a log file
         log = _crash_log()
         print(f"rankine: internal error: {type(exc).__name__}: {exc} (a bug; the details are in {log})", file=sys.stderr)

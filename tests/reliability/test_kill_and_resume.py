@@ -32,8 +32,9 @@ def start(out: Path):
 
 
 def wait_for_checkpoint(proc, out: Path, timeout=120):
+    """Until the run has checkpointed after its first step (the one at t = 0 is written before it)."""
     t0 = time.time()
-    while not checkpoint.listing(out):
+    while not [p for p in checkpoint.listing(out) if not p.name.endswith("_000000000.npz")]:
         assert proc.poll() is None, proc.communicate()
         assert time.time() - t0 < timeout
         time.sleep(0.05)
@@ -72,27 +73,44 @@ def same_as_reference(out, ref):
     assert np.array_equal(meshio.read(out / "frames" / last).points, meshio.read(ref / "frames" / last).points)
 
 
-@pytest.mark.parametrize("seed", [1, 2])
-def test_sigkill_at_a_random_moment_then_resume(seed, tmp_path, ref):
+def test_twenty_sigkills_at_random_moments_and_inside_checkpoint_writes(tmp_path, ref):
+    """One run killed 20 times (SIGKILL: no chance to clean up), resumed after each kill, with a
+    checkpoint after every step so that kills land inside checkpoint writes: every other kill waits
+    for a checkpoint's temporary file to appear and kills at once, the others at a random moment of
+    the stepping. After every kill, every checkpoint under its final name verifies (checksum) and
+    the stats rows are whole and consecutive; the run resumed to its end equals the uninterrupted one."""
     out = tmp_path / "run"
-    proc = start(out)
-    wait_for_checkpoint(proc, out)
-    # a random moment within the first half of the stepping (the reference's, on this machine; from its
-    # median step: its first steps include compiling the kernels, which this run may find cached)
-    stepping = np.median([float(r["step_ms"]) for r in rows(ref)]) * len(rows(ref)) / 1e3
-    time.sleep(random.Random(seed).uniform(0.0, 0.5 * stepping))
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
-    # every file the killed run left under its final name reads back whole
-    for p in sorted((out / "frames").glob("*.vtu")):
-        assert len(meshio.read(p).points) > 0, p
-    killed = rows(out)
-    assert 0 < len(killed) < len(rows(ref))                              # it died mid-run
-    assert [int(r["step"]) for r in killed] == list(range(1, len(killed) + 1))
-    checkpoint.read(checkpoint.listing(out)[-1])
-    # the same command refuses to overwrite the unfinished run
-    again = rankine("run", ARGS[0], "-o", str(out), *ARGS[1:])
-    assert again.returncode == 2 and "unfinished run" in again.stderr and "rankine resume" in again.stderr
+    rng = random.Random(29)
+    every_step = ["--set", "Configuration.checkpointInterval=0.001"]
+
+    def newest_step():
+        return max((int(p.name[len("checkpoint_"):-len(".npz")]) for p in checkpoint.listing(out)), default=-1)
+
+    inside = 0
+    for kill in range(20):
+        cmd = (["run", ARGS[0], "-o", str(out), *ARGS[1:], *every_step] if kill == 0 else
+               ["resume", str(out), "--quiet", "--no-preview", "--threads", "2"])
+        before = newest_step()
+        proc = subprocess.Popen([sys.executable, "-m", "rankine.cli", *cmd], stdout=subprocess.DEVNULL,
+                                stderr=subprocess.PIPE, text=True)
+        while newest_step() <= before + 1:                  # stepping (a checkpoint after its first step)
+            assert proc.poll() is None, proc.communicate()
+            time.sleep(0.005)
+        if kill % 2 == 0:
+            deadline = time.monotonic() + 5.0
+            while time.monotonic() < deadline and not list((out / "checkpoints").glob("*.tmp")):
+                pass
+        else:
+            time.sleep(rng.uniform(0.0, 0.2))
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        inside += bool(list((out / "checkpoints").glob("*.tmp")))     # died inside a checkpoint write
+        for p in checkpoint.listing(out):
+            checkpoint.read(p)                              # whole and verified, or absent
+        killed = rows(out)
+        assert [int(r["step"]) for r in killed] == list(range(1, len(killed) + 1))
+        assert len(killed) < len(rows(ref))                 # still unfinished: the next kill is mid-run too
+    assert inside >= 3, f"only {inside} of 20 kills landed inside a checkpoint write"
     r = rankine("resume", str(out), "--quiet", "--no-preview", "--threads", "2")
     assert r.returncode == 0, r.stderr
     assert "Traceback" not in r.stderr

@@ -4,13 +4,16 @@ OUT/checkpoints/checkpoint_SSSSSSSSS.npz  (S = the step count) is an uncompresse
 every persistent fluid field (``Simulation.state``: x, v, m, id and each method's carried fields,
 in the internal order, so the re-sort schedule continues unchanged) and one JSON string ``meta``:
 the format version, the scene hash, time, dt, step count, next particle id, emitter bookkeeping,
-the stability monitor's state and the frame counter. Animated bodies are posed in closed form at
-the stored time, static boundaries are rebuilt by build() (their sample count is checked).
+the stability monitor's state, the frame counter and a sha256 ``checksum`` over the rest of the
+meta and every array (name, dtype, shape, bytes). Animated bodies are posed in closed form at the
+stored time, static boundaries are rebuilt by build() (their sample count is checked).
 
 Writing: a temporary file in the same directory, flushed and fsync'ed, then renamed over the
 final name (and the directory fsync'ed), so a checkpoint is either complete or absent, whatever
-moment the process dies. The newest ``keep`` are kept. Reading picks the newest checkpoint that
-opens, has this version and every array; damaged files are skipped with a warning.
+moment the process dies or the disk fills. A run writes one at its start (t = 0 for a new run),
+then at the interval; the newest ``keep`` are kept. Reading picks the newest checkpoint that
+opens, has a known version, every array and a matching checksum; damaged files are skipped with a
+one-line warning each (a resumed run renames them to ``*.npz.damaged``).
 
 The scene hash covers the resolved scene except the keys that do not change the physics
 (end time, checkpoint settings, stability limits): a run may be resumed with a new stopAt or
@@ -18,6 +21,7 @@ speedLimit, but not with another particle radius.
 """
 from __future__ import annotations
 
+import contextlib
 import copy
 import hashlib
 import json
@@ -27,7 +31,10 @@ from pathlib import Path
 
 import numpy as np
 
-VERSION = 1
+from .output import atomic, writing
+
+VERSION = 2                   # 2: with a checksum; version 1 files (without one) are still read
+READABLE = (1, 2)
 # Configuration keys a resumed run may change (they decide when to stop or save, not the motion)
 RESUME_FREE_KEYS = ("stopAt", "checkpointInterval", "checkpointWallInterval", "checkpointKeep",
                     "enableStateExport", "stateExportFPS", "speedLimit", "densityErrorLimit",
@@ -62,18 +69,30 @@ def _fsync_dir(path: Path):
         os.close(fd)
 
 
+def checksum(meta: dict, arrays: dict[str, np.ndarray]) -> str:
+    """sha256 of the meta (without its checksum, as sorted JSON) and of every array's name, dtype,
+    shape and bytes."""
+    h = hashlib.sha256(json.dumps({k: v for k, v in meta.items() if k != "checksum"}, sort_keys=True).encode())
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        h.update(f"\0{name}\0{a.dtype.str}\0{a.shape}\0".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
 def write(path: Path, sim, scene_digest: str, extra: dict | None = None) -> Path:
-    """Write sim's state to ``path`` atomically."""
+    """Write sim's state to ``path`` atomically (OutputError when the file cannot be written)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    with writing(path.parent):
+        path.parent.mkdir(exist_ok=True)          # not its parents: a removed run directory is an error
     arrays, meta = sim.state()
     meta = {"version": VERSION, "scene_hash": scene_digest, "written": time.time(), **meta, **(extra or {})}
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as fh:
-        np.savez(fh, meta=np.array(json.dumps(meta)), **arrays)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    meta["checksum"] = checksum(meta, arrays)
+    with atomic(path) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, meta=np.array(json.dumps(meta)), **arrays)
+            fh.flush()
+            os.fsync(fh.fileno())
     _fsync_dir(path.parent)
     return path
 
@@ -86,8 +105,11 @@ def read(path: Path) -> tuple[dict[str, np.ndarray], dict]:
             arrays = {k: z[k] for k in z.files if k != "meta"}
     except Exception as exc:                     # a truncated zip raises several kinds
         raise CheckpointError(f"{path}: not a readable checkpoint ({type(exc).__name__}: {exc})") from None
-    if meta.get("version") != VERSION:
-        raise CheckpointError(f"{path}: checkpoint format {meta.get('version')}, this rankine reads {VERSION}")
+    if meta.get("version") not in READABLE:
+        raise CheckpointError(f"{path}: checkpoint format {meta.get('version')}, this rankine reads "
+                              + " and ".join(map(str, READABLE)))
+    if meta["version"] >= 2 and meta.get("checksum") != checksum(meta, arrays):
+        raise CheckpointError(f"{path}: damaged (its checksum does not match its contents)")
     n = meta.get("n_fluid")
     if any(len(a) != n for a in arrays.values()):
         raise CheckpointError(f"{path}: array lengths do not match its particle count {n}")
@@ -99,14 +121,21 @@ def listing(out: Path) -> list[Path]:
     return sorted((Path(out) / "checkpoints").glob(PATTERN))
 
 
-def newest(out: Path, warnings: list | None = None) -> tuple[Path, dict, dict] | None:
-    """(path, arrays, meta) of the newest valid checkpoint in OUT, or None."""
+def newest(out: Path, warnings: list | None = None, set_aside: bool = False) -> tuple[Path, dict, dict] | None:
+    """(path, arrays, meta) of the newest valid checkpoint in OUT, or None. Each damaged one newer
+    than it adds a line to ``warnings``; ``set_aside`` renames those to ``*.npz.damaged`` (a resumed
+    run does, so that the damaged file is not tried again and the pruning keeps good ones)."""
     for p in reversed(listing(out)):
         try:
             arrays, meta = read(p)
         except CheckpointError as exc:
+            note = "trying an older one"
+            if set_aside:
+                with contextlib.suppress(OSError):
+                    p.rename(p.with_name(p.name + ".damaged"))
+                    note = f"set aside as {p.name}.damaged; trying an older one"
             if warnings is not None:
-                warnings.append(f"{exc}; trying an older one")
+                warnings.append(f"{exc}; {note}")
             continue
         return p, arrays, meta
     return None
@@ -130,18 +159,26 @@ class CheckpointWriter:
         self.written: list[Path] = []
 
     def on_start(self, sim):
+        """A checkpoint of the starting state unless one exists (a resumed run starts from one), so
+        that a run is resumable from its first step on."""
         self.next_time = (np.floor(sim.t / self.interval + 1e-9) + 1) * self.interval if self.interval > 0 else None
         self.wall0 = time.monotonic()
         self.last_step = sim.step_count
+        if not self._path(sim).exists():
+            self.save(sim)
+
+    def _path(self, sim) -> Path:
+        return self.dir / f"checkpoint_{sim.step_count:09d}.npz"
 
     def save(self, sim) -> Path:
         extra = {"next_frame": self.frames.next_frame if self.frames is not None else None}
-        p = write(self.dir / f"checkpoint_{sim.step_count:09d}.npz", sim, self.digest, extra)
+        p = write(self._path(sim), sim, self.digest, extra)
         self.written.append(p)
         self.last_step = sim.step_count
         self.wall0 = time.monotonic()
         for old in listing(self.dir.parent)[: -self.keep]:
-            old.unlink(missing_ok=True)
+            with contextlib.suppress(OSError):
+                old.unlink(missing_ok=True)
         return p
 
     def on_step(self, sim, stats):

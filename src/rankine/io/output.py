@@ -12,12 +12,17 @@ OUT/boundary_particles.vtu     the Akinci boundary samples with their volumes
 
 Every file is written under a temporary name and renamed into place when complete, so a run killed
 at any moment leaves each earlier file whole (and no half-written frame under a final name).
-stats.csv is appended and flushed row by row; a resumed run cuts it back to its checkpoint's step.
+stats.csv is appended row by row with unbuffered writes; a row that cannot be written whole is cut
+off again, and a resumed run cuts the file back to its checkpoint's step.
+
+Any OSError while writing (a full disk, a quota, a removed or read-only directory, an I/O error) is
+raised as OutputError naming the file; the temporary file is removed, the final one left as it was.
 """
 from __future__ import annotations
 
 import contextlib
 import csv
+import io
 import json
 import math
 import os
@@ -30,17 +35,41 @@ from .ply import write_ply
 from .vtk import read_pvd, write_meshes_vtu, write_points_vtu, write_pvd
 
 
+class OutputError(Exception):
+    """A file could not be written (the machine's fault, not the scene's): ``path``, the OSError
+    ``cause`` and what to do (``remedy``)."""
+
+    def __init__(self, path, cause: OSError, remedy: str = ""):
+        self.path, self.cause, self.remedy = Path(path), cause, remedy
+        why = cause.strerror or str(cause) or type(cause).__name__
+        super().__init__(f"cannot write {self.path}: {why}" + (f"; {remedy}" if remedy else ""))
+
+    def with_remedy(self, remedy: str) -> "OutputError":
+        return OutputError(self.path, self.cause, remedy)
+
+
+@contextlib.contextmanager
+def writing(path: Path):
+    """Turn an OSError of the block into OutputError(path)."""
+    try:
+        yield
+    except OSError as exc:
+        raise OutputError(path, exc) from exc
+
+
 @contextlib.contextmanager
 def atomic(path: Path):
-    """Yield a temporary path beside ``path``; rename it over ``path`` when the block succeeds."""
+    """Yield a temporary path beside ``path``; rename it over ``path`` when the block succeeds. An
+    OSError becomes OutputError(path), and the temporary file is removed in every case."""
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
     try:
-        yield tmp
-        os.replace(tmp, path)
+        with writing(path):
+            yield tmp
+            os.replace(tmp, path)
     finally:
-        if tmp.exists():
-            tmp.unlink()
+        with contextlib.suppress(OSError):
+            tmp.unlink(missing_ok=True)
 
 
 def remove_partial(out: Path) -> None:
@@ -109,7 +138,8 @@ class FrameWriter:
             write_pvd(tmp, self.index[kind])
 
     def _write(self, sim):
-        self.dir.mkdir(parents=True, exist_ok=True)
+        with writing(self.dir):
+            self.dir.mkdir(exist_ok=True)          # not its parents: a removed run directory is an error
         k = self.next_frame
         arrays = frame_arrays(sim)
         x = sim.positions()
@@ -150,21 +180,41 @@ class FrameWriter:
 
 
 class StatsWriter:
+    """stats.csv, one row per step, each row written whole or not at all (unbuffered appends; a row
+    a full disk cut short is truncated away again before OutputError is raised)."""
+
     def __init__(self, out: Path):
         self.path = Path(out) / "stats.csv"
         self._f = None
 
     def on_start(self, sim):
         self.columns = sim.stats_columns()
-        new = not self.path.exists() or self.path.stat().st_size == 0
-        self._f = open(self.path, "a", newline="")
-        self._w = csv.DictWriter(self._f, fieldnames=self.columns, extrasaction="ignore")
+        with writing(self.path):
+            new = not self.path.exists() or self.path.stat().st_size == 0
+            self._f = open(self.path, "ab", buffering=0)
+        self._buf = io.StringIO()
+        self._w = csv.DictWriter(self._buf, fieldnames=self.columns, extrasaction="ignore")
         if new:
             self._w.writeheader()
+            self._append()
+
+    def _append(self):
+        data = memoryview(self._buf.getvalue().encode())
+        self._buf.seek(0)
+        self._buf.truncate()
+        start = self._f.seek(0, os.SEEK_END)
+        with writing(self.path):
+            try:
+                while data:
+                    data = data[self._f.write(data):]
+            except OSError:
+                with contextlib.suppress(OSError):
+                    self._f.truncate(start)
+                raise
 
     def on_step(self, sim, stats):
         self._w.writerow({k: (f"{v:.9g}" if isinstance(v, float) else v) for k, v in stats.items()})
-        self._f.flush()
+        self._append()
 
     def on_end(self, sim):
         if self._f:
@@ -175,7 +225,8 @@ class StatsWriter:
 def write_static(out: Path, sim) -> None:
     """scene.json, boundary.vtu and boundary_particles.vtu (written once per run directory)."""
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    with writing(out):
+        out.mkdir(parents=True, exist_ok=True)
     if sim.scene is not None:
         resolved = sim.scene.scene.model_dump(mode="json", by_alias=True)
         with atomic(out / "scene.json") as tmp:

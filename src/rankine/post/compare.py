@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..io.output import atomic
 from .render import COLORS, FLUID_CMAP, Scene, color_range, draw, parse_camera, plotter
 from .rundir import RunDir, RunDirError, differences
 
@@ -94,7 +95,8 @@ def grid(runs: list[RunDir], labels: list[str], path: Path, times=None, columns:
     bar_ax = fig.add_axes((0.3, 0.5 / height, 0.4, 0.15 / height))
     fig.colorbar(cm.ScalarMappable(mcolors.Normalize(lo, hi), FLUID_CMAP), cax=bar_ax, orientation="horizontal",
                  label=COLORS[color][1])
-    fig.savefig(path, dpi=110, format="png")
+    with atomic(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
     return path
 
 
@@ -128,14 +130,15 @@ def curves(runs: list[RunDir], labels: list[str], path: Path) -> Path:
     axes[0].legend(handles=handles, fontsize=7, loc="best")
     axes[-1].set_xlabel("simulated time [s]")
     fig.tight_layout()
-    fig.savefig(path, dpi=110, format="png")
+    with atomic(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
     return path
 
 
 def summary(runs: list[RunDir], labels: list[str], path: Path) -> Path:
     cols = ["run", "label", "steps", "time", "kinetic_energy", "enstrophy", "added_energy", "mean_iterations",
             "median_step_ms"]
-    with open(path, "w", newline="") as f:
+    with atomic(path) as tmp, open(tmp, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(cols)
         for r, label in zip(runs, labels):

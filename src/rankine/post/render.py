@@ -13,6 +13,7 @@ DIR/movie.mp4          H.264 (yuv420p, plays everywhere) of those pictures, via 
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 from dataclasses import dataclass
@@ -20,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..io.output import atomic, writing
 from .rundir import Frame, RunDir, RunDirError
 
 COLORS = {"speed": ("velocity", "speed [m/s]"), "vorticity": ("vorticity", "|vorticity| [1/s]"),
@@ -236,7 +238,7 @@ def render_run(out, surface: bool = False, color: str = "speed", camera: str | N
         for fr in (progress(chosen) if progress else chosen):
             draw(pl, pv, Scene(run, fr, color, surface, clim, cam), size)
             path = dest / f"frame_{fr.index:05d}.png"
-            pl.screenshot(str(path))
+            save_png(path, pl.screenshot(return_img=True))
             pngs.append(path)
     finally:
         pl.close()
@@ -256,11 +258,27 @@ def write_movie(pngs: list[Path], path: Path, fps: float) -> Path:
 
     h, w = rgb(pngs[0]).shape[:2]
     tmp = path.with_name(path.stem + ".tmp.mp4")
-    writer = imageio_ffmpeg.write_frames(str(tmp), (w, h), fps=float(fps), codec="libx264", pix_fmt_out="yuv420p",
-                                         quality=8, macro_block_size=2, ffmpeg_log_level="error")
-    writer.send(None)
-    for p in pngs:
-        writer.send(np.ascontiguousarray(rgb(p)))
-    writer.close()
-    os.replace(tmp, path)
+    try:
+        with writing(path):
+            writer = imageio_ffmpeg.write_frames(str(tmp), (w, h), fps=float(fps), codec="libx264",
+                                                 pix_fmt_out="yuv420p", quality=8, macro_block_size=2,
+                                                 ffmpeg_log_level="error")
+            writer.send(None)
+            for p in pngs:
+                writer.send(np.ascontiguousarray(rgb(p)))
+            writer.close()
+            os.replace(tmp, path)
+    finally:
+        with contextlib.suppress(OSError):
+            tmp.unlink(missing_ok=True)
+    return path
+
+
+def save_png(path: Path, image: np.ndarray) -> Path:
+    """An RGB(A) array as a PNG, atomically (OutputError when it cannot be written)."""
+    from ..extras import require
+
+    Image = require("PIL.Image", "render")
+    with atomic(path) as tmp:
+        Image.fromarray(np.asarray(image)).save(tmp, format="PNG")
     return path

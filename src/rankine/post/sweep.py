@@ -22,6 +22,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..io.output import atomic
 from ..scene.load import load_scene
 
 
@@ -187,7 +188,7 @@ def _ready(pending) -> bool:
 
 def _write_table(path: Path, table: list[Variant], results) -> None:
     keys = list(table[0].values) if table else []
-    with open(path, "w", newline="") as f:
+    with atomic(path) as tmp, open(tmp, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["run", *keys, "status", "exit_code", "wall_s", "message"])
         for v in table:

@@ -300,6 +300,7 @@ def build(loaded: LoadedScene | dict | str, overrides=None):
         lo, hi = default_domain(np.concatenate([x, *extra]), bx, r, cfg.gravitation)
     cells = np.prod(np.floor((hi - lo) / (4 * r)) + 1)
     budget.add(2 * cells, "Configuration.domain (the search grid of the fluid and of the boundary)", 8, "grid cells")
+    backend.ensure_room()      # quadrants' field-tree limit: start afresh when nothing alive holds fields
     solver_cls = registry.get("pressure", cfg.simulationMethod)
     solver = solver_cls(getattr(cfg, solver_cls.block))
     capacity = len(x) + (material.maxEmitterParticles if scene.Emitters else 0)
