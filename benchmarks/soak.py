@@ -89,7 +89,8 @@ def main():
             "checkpoints_kept": ckpts, "warm_up": warm, "end": end, "end_over_warm_up": ratios,
             "machine": {"cpu": cpu_model(), "cores": os.cpu_count(),
                         "python": platform.python_version(), "rankine": rankine.__version__,
-                        "quadrants": getattr(quadrants, "__version__", "?")}}
+                        "quadrants": ".".join(map(str, quadrants.__version__))
+                        if isinstance(quadrants.__version__, (tuple, list)) else str(quadrants.__version__)}}
     RESULTS.mkdir(exist_ok=True)
     with open(RESULTS / "soak.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))

@@ -5,15 +5,37 @@ Laplacian of the velocity from a first-derivative kernel,
 a_i = 2(d+2) nu sum_j (m_j/rho_j) (v_ij . x_ij) / (|x_ij|^2 + 0.01 h^2) gradW_ij
     + 2(d+2) nu_b sum_b (rho0 V_b / rho_i) ((v_i - v_b) . x_ib) / (|x_ib|^2 + 0.01 h^2) gradW_ib,
 with nu the kinematic viscosity [m^2/s] and d = 3.
+
+Explicit, this Laplacian is stable only while nu dt lambda_max <= 2, and free of oscillation while
+nu dt lambda_max <= 1, where lambda_max = LAMBDA_MAX / (2r)^2 is its largest eigenvalue on the
+particle lattice (14.25 / (2r)^2, the mode that alternates from one particle to the next; measured
+on the 2r lattice with h = 4r, tests/unit/test_viscosity.py). At r = 0.01 m, nu = 0.01 m^2/s and
+dt = 5 ms (SPlisHSPlasH's usual cflMaxTimeStepSize) nu dt lambda_max = 1.78: particle-scale motion
+flips sign every step instead of decaying, and water at rest never settles (rms speed 0.04 sqrt(g H)
+in a tank, against 0.005 at dt = 2 ms or nu = 0.001). So when the largest dt of the step (the
+CFL bound, known before the time step is chosen) gives nu dt lambda_max > 1, the viscosity is
+applied in m = ceil(nu dt lambda_max) explicit sub-steps of dt / m on a copy of the velocities,
+and the acceleration written is their net change over dt. Slow (physical) modes get the same
+viscosity as one step would give them; the particle-scale modes are damped instead of flipped.
+With m = 1 the result is the single explicit step, bit for bit.
 """
 from __future__ import annotations
 
 import quadrants as qd
 
+import math
+
 from ..kernels.cubic_spline import LAPLACIAN_EPS, laplacian_term
 from ..neighbors.grid import PairFactor, PairIndex
+from ..particles.container import FieldSpec
 
 DIM = 3
+LAMBDA_MAX = 14.25     # largest eigenvalue of the discrete Laplacian above x (2r)^2, on the 2r lattice
+
+
+def substeps(nu: float, dt: float, r: float) -> int:
+    """Explicit sub-steps for nu dt lambda_max <= 1 (see the module notes)."""
+    return max(1, math.ceil(nu * dt * LAMBDA_MAX / (2.0 * r) ** 2 - 1e-9))
 
 
 @qd.kernel
@@ -41,6 +63,26 @@ def _kernel_viscosity(n: qd.i32, x: qd.template(), v: qd.template(), vf: qd.temp
         a[i] += c * (nu * acc + nu_b * accb)
 
 
+@qd.kernel
+def _kernel_start(n: qd.i32, v: qd.template(), w: qd.template(), a: qd.template()):
+    for i in range(n):
+        w[i] = v[i]
+        a[i] = qd.Vector([0.0, 0.0, 0.0])
+
+
+@qd.kernel
+def _kernel_substep(n: qd.i32, w: qd.template(), a: qd.template(), dt: qd.f32):
+    for i in range(n):
+        w[i] += dt * a[i]
+        a[i] = qd.Vector([0.0, 0.0, 0.0])
+
+
+@qd.kernel
+def _kernel_net(n: qd.i32, w: qd.template(), v: qd.template(), inv_dt: qd.f32, a: qd.template()):
+    for i in range(n):
+        a[i] += (w[i] - v[i]) * inv_dt
+
+
 class StandardViscosity:
     name = "viscosity"
     writes = "acceleration"
@@ -50,9 +92,24 @@ class StandardViscosity:
         self.nu_b = float(nu_boundary)
 
     def declare(self, fluid):
-        pass
+        fluid.add_field(FieldSpec("v_viscous", dim=3, owner="viscosity", doc="velocities of the viscous sub-steps"))
+        fluid.add_field(FieldSpec("a_viscous", dim=3, owner="viscosity", doc="acceleration of one viscous sub-step"))
 
     def apply(self, sim):
+        f = sim.fluid
+        dt = sim.timestep.upper_bound(sim)
+        m = substeps(self.nu + self.nu_b, dt, sim.r)
+        if m == 1:
+            self._accelerate(sim, f["v"], f["a"])
+            return
+        w, a = f["v_viscous"], f["a_viscous"]
+        _kernel_start(f.n, f["v"], w, a)
+        for _ in range(m):
+            self._accelerate(sim, w, a)
+            _kernel_substep(f.n, w, a, dt / m)
+        _kernel_net(f.n, w, f["v"], 1.0 / dt, f["a"])
+
+    def _accelerate(self, sim, v, a):
         f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
-        _kernel_viscosity(f.n, f["x"], f["v"], f["V"], f["rho"], nb.ff.nbr, nb.ff.span, nb.ff.fw, b["x"], b["v"],
-                          b["volume"], nb.fb.nbr, nb.fb.span, nb.fb.fw, sim.h, sim.rho0, self.nu, self.nu_b, f["a"])
+        _kernel_viscosity(f.n, f["x"], v, f["V"], f["rho"], nb.ff.nbr, nb.ff.span, nb.ff.fw, b["x"], b["v"],
+                          b["volume"], nb.fb.nbr, nb.fb.span, nb.fb.fw, sim.h, sim.rho0, self.nu, self.nu_b, a)

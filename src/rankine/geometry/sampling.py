@@ -17,12 +17,14 @@ def rotation_matrix(axis, angle: float) -> np.ndarray:
     return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
 
 
-def lattice_box(lo, hi, spacing: float) -> np.ndarray:
-    """Cubic lattice of the given spacing filling the box [lo, hi], centred in it.
+def lattice_box(lo, hi, spacing: float, anchor=(0, 0, 0)) -> np.ndarray:
+    """Cubic lattice of the given spacing filling the box [lo, hi].
 
-    Along each axis n = floor(extent / spacing) sites (at least one) are placed at spacing, the
-    whole lattice centred in the box; for a box whose extent is a multiple of the spacing the
-    outer sites sit spacing/2 inside the faces (the particle 'cells' tile the box exactly).
+    Along each axis n = floor(extent / spacing) sites (at least one) are placed at spacing; the
+    outer sites sit spacing/2 inside the faces (the particle 'cells' tile the box) at the face the
+    axis is anchored to (``anchor`` -1: the low face, +1: the high face) or, with 0, the lattice is
+    centred in the box (exactly spacing/2 inside both faces for an extent that is a multiple of the
+    spacing).
     """
     lo = np.asarray(lo, dtype=np.float64)
     hi = np.asarray(hi, dtype=np.float64)
@@ -30,7 +32,8 @@ def lattice_box(lo, hi, spacing: float) -> np.ndarray:
     if np.any(ext < 0):
         raise ValueError(f"box end {hi.tolist()} lies below its start {lo.tolist()}")
     n = np.maximum(np.floor(ext / spacing + 1e-6).astype(np.int64), 1)
-    off = lo + 0.5 * (ext - (n - 1) * spacing)
+    share = 0.5 * (1.0 + np.asarray(anchor, dtype=np.float64))      # of the leftover, below the lattice
+    off = lo + 0.5 * spacing + share * (ext - n * spacing)
     axes = [off[k] + spacing * np.arange(n[k]) for k in range(3)]
     g = np.meshgrid(*axes, indexing="ij")
     return np.stack([a.ravel() for a in g], axis=1)

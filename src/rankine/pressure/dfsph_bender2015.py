@@ -22,7 +22,10 @@ it ([BK15] Algorithms 2 and 3: the loop test follows the update); it stops when 
 e <= maxError % of rho0 (density solve, at least minIterations) or <= maxErrorV % of rho0
 (divergence solve, e = dt D rho/Dt, at least one iteration), averaged over all fluid particles.
 The reported error is that of the last measurement, before its update; iterations count
-measurements (as [DF] counts them), not the warm start.
+measurements (as [DF] counts them), not the warm start. The exported pressure is what both solves
+applied in the step, p = (kappa + kappa^v) rho^2: the density solve stops on its average error with
+part of the support left to the next divergence solve, so its kappa alone read 0.95 rho g (H - y) in
+a tank at rest at dt 5 ms (per particle 6.6 % RMS), the sum 0.98 (5.2 %).
 """
 from __future__ import annotations
 
@@ -100,10 +103,12 @@ def _kernel_warm_start(n: qd.i32, total: qd.template(), kappa: qd.template(), fa
 
 
 @qd.kernel
-def _kernel_pressure(n: qd.i32, total: qd.template(), rho: qd.template(), p: qd.template(), serial: qd.template()):
+def _kernel_pressure(n: qd.i32, density: qd.template(), divergence: qd.template(), rho: qd.template(),
+                     p: qd.template(), serial: qd.template()):
+    # both solves apply v -= dt a_p(kappa) in the step: the pressure of the step is their sum x rho^2
     qd.loop_config(serialize=serial)
     for i in range(n):
-        p[i] = total[i] * rho[i] * rho[i]
+        p[i] = (density[i] + divergence[i]) * rho[i] * rho[i]
 
 
 @register("pressure", "dfsph")
@@ -164,7 +169,7 @@ class DFSPH(PressureSolver):
             return
         it, avg, worst = self._iterate(sim, "kappa_density", False, self.p.maxError / 100.0 * sim.rho0,
                                        self.p.minIterations, self.p.maxIterations)
-        _kernel_pressure(f.n, f["kappa_density"], f["rho"], f["p"], backend.serial(f.n))
+        _kernel_pressure(f.n, f["kappa_density"], f["kappa_divergence"], f["rho"], f["p"], backend.serial(f.n))
         self.stats["pressure_iterations"] = it
         self.stats["density_error_avg"] = 100.0 * avg / sim.rho0
         self.stats["density_error_max"] = 100.0 * worst / sim.rho0

@@ -85,8 +85,66 @@ def _spin(x, v0, w, centre):
     return np.asarray(v0, float) + np.cross(np.asarray(w, float), x - centre)
 
 
-def fluid_particles(loaded: LoadedScene, r: float, budget: MemoryBudget | None = None):
-    """The lattice of every FluidBlock and the inside of every FluidModel mesh, with velocities."""
+# A block face this close to a wall's surface (in particle radii) is taken to be against it: a gap
+# narrower than a particle cannot hold fluid, and the water would fall or spread into it at the start.
+SNAP_RADII = 2.0
+
+
+def wall_surfaces(loaded: LoadedScene, bx: np.ndarray, bbody: np.ndarray, r: float):
+    """(samples, outward offset [m]) of the walls: where their surface is, sample by sample."""
+    offsets = np.zeros(len(bx))
+    is_wall = np.zeros(len(bx), dtype=bool)
+    for i, rb in enumerate(loaded.scene.RigidBodies):
+        if rb.isWall or rb.mapInvert:
+            mine = bbody == i
+            is_wall |= mine
+            offsets[mine] = rb.boundaryOffset if rb.boundaryOffset is not None else WALL_OFFSET_RADII * r
+    return bx[is_wall], offsets[is_wall]
+
+
+def snap_to_walls(lo, hi, walls, r: float):
+    """Move each face of the box [lo, hi] that lies within SNAP_RADII r of a wall's surface onto that
+    surface (the samples must cover the face's middle part). Returns (lo, hi, anchor, moved): the
+    lattice is anchored to a face at a wall (anchor -1 / +1 per axis; 0: centred, both or neither)
+    and ``moved`` lists the faces that moved, as (axis, side, old, new)."""
+    lo, hi = np.array(lo, float), np.array(hi, float)
+    anchor, moved = [0, 0, 0], []
+    samples, offsets = walls
+    if len(samples) == 0:
+        return lo, hi, anchor, moved
+    at_wall = {}
+    for k in range(3):
+        j = [a for a in range(3) if a != k]
+        mid_lo = np.where(hi[j] - lo[j] > 4 * r, lo[j] + 2 * r, 0.5 * (lo[j] + hi[j]))
+        mid_hi = np.where(hi[j] - lo[j] > 4 * r, hi[j] - 2 * r, 0.5 * (lo[j] + hi[j]))
+        lateral = np.all((samples[:, j] >= mid_lo - r) & (samples[:, j] <= mid_hi + r), axis=1)
+        for side, face, sign in ((-1, lo[k], -1.0), (1, hi[k], 1.0)):
+            surface = samples[:, k] - sign * offsets          # walls' samples lie behind their surface
+            near = lateral & (sign * (surface - face) > -r) & (sign * (surface - face) <= SNAP_RADII * r)
+            if not near.any():
+                continue
+            # the samples must cover the face: every 2r cell of its middle part has one
+            cells = np.floor((samples[near][:, j] - (mid_lo - r)) / (2 * r)).astype(np.int64)
+            need = np.maximum(np.floor((mid_hi - mid_lo + 2 * r) / (2 * r)).astype(np.int64), 1)
+            have = len({tuple(c) for c in cells if np.all((c >= 0) & (c < need))})
+            if have < 0.9 * np.prod(need):
+                continue
+            wall = float(np.median(surface[near]))
+            at_wall[(k, side)] = wall
+            if abs(wall - face) > 1e-9:
+                moved.append((k, side, float(face), wall))
+    for (k, side), wall in at_wall.items():
+        (lo if side < 0 else hi)[k] = wall
+    for k in range(3):
+        low, high = (k, -1) in at_wall, (k, 1) in at_wall
+        anchor[k] = -1 if low and not high else 1 if high and not low else 0
+    return lo, hi, anchor, moved
+
+
+def fluid_particles(loaded: LoadedScene, r: float, budget: MemoryBudget | None = None, walls=None):
+    """The lattice of every FluidBlock and the inside of every FluidModel mesh, with velocities.
+    ``walls`` (wall_surfaces): a block face within SNAP_RADII r of a wall is moved onto it unless
+    the block's snapToWalls is false, so that the block starts in contact (see docs/scene-format.md)."""
     scene = loaded.scene
     budget = budget or MemoryBudget(loaded, r)
     xs, vs = [], []
@@ -96,8 +154,16 @@ def fluid_particles(loaded: LoadedScene, r: float, budget: MemoryBudget | None =
         if np.any(hi - lo <= 0):
             raise SceneError(f"{loaded.source}: FluidBlocks.{i}: the block has no volume (start {b.start}, end {b.end}, "
                              f"scale {b.scale})")
+        anchor = (0, 0, 0)
+        if walls is not None and b.snapToWalls:
+            lo, hi, anchor, moved = snap_to_walls(lo, hi, walls, r)
+            if moved:
+                faces = ", ".join(f"{'-+'[side > 0]}{'xyz'[k]} {old:.6g} -> {new:.6g} m" for k, side, old, new in moved)
+                loaded.warnings.append(f"FluidBlocks.{i}: faces within {SNAP_RADII:g} r of a wall were moved onto it "
+                                       f"({faces}), so that the block starts in contact with the wall instead of "
+                                       "falling or spreading into the gap; snapToWalls: false keeps the block as given")
         budget.add(np.prod(np.maximum(np.floor((hi - lo) / (2 * r)), 1)), f"FluidBlocks.{i}")
-        x = lattice_box(lo, hi, 2 * r)
+        x = lattice_box(lo, hi, 2 * r, anchor)
         xs.append(x)
         vs.append(_spin(x, b.initialVelocity, b.initialAngularVelocity, 0.5 * (lo + hi)))
     for i, fm in enumerate(scene.FluidModels):
@@ -285,8 +351,8 @@ def build(loaded: LoadedScene | dict | str, overrides=None):
     budget = MemoryBudget(loaded, r)
     if scene.Emitters:
         budget.add(material.maxEmitterParticles, f"maxEmitterParticles of material {material.id!r}")
-    x, v = fluid_particles(loaded, r, budget)
     bx, bbody, bgroup, meshes = boundary_geometry(loaded, r, budget)
+    x, v = fluid_particles(loaded, r, budget, wall_surfaces(loaded, bx, bbody, r))
     x, v, dropped = remove_fluid_in_bodies(loaded, x, v, bx, meshes, r)
     if dropped:
         loaded.warnings.append(f"{dropped} fluid particles inside a body or closer than {FLUID_CLEARANCE_RADII:g} r "

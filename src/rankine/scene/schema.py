@@ -197,6 +197,7 @@ class Material(_Block):
 class FluidBlock(_Block):
     id: str = "Fluid"
     denseMode: int = Field(0, ge=0, le=2, description="0 regular lattice of spacing 2r (1, 2 are sampled as 0)")
+    snapToWalls: bool = Field(True, description="rankine key: a face within 2 r of a wall's surface is moved onto it and the lattice anchored there (first layer r from the surface), so the block starts in contact and at rest; false: the box as given, the lattice centred in it")
     start: Vec3 = Field(description="box corner [m]")
     end: Vec3 = Field(description="opposite box corner [m]")
     translation: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="[m]")

@@ -50,6 +50,13 @@ class TimeStepper:
         self.diameter = 2.0 * cfg.particleRadius
         self.max_speed = 0.0
 
+    def upper_bound(self, sim) -> float:
+        """The largest dt the next call of next_dt can return (the stages before it need one)."""
+        if self.method == 0:
+            return sim.dt
+        c = sim.solver.sound_speed(sim)
+        return min(self.factor * CFL_CONSTANT * self.diameter / c, self.dt_max) if c > 0 else self.dt_max
+
     def next_dt(self, sim) -> float:
         f = sim.fluid
         self.max_speed = float(_kernel_max_speed(f.n, f["v"], f["a"], sim.dt, backend.serial(f.n))) if f.n else 0.0
