@@ -6,6 +6,7 @@ written yet, running again) ends exactly where an uninterrupted run ends."""
 import builtins
 import errno
 import io
+import json
 import os
 import shutil
 import subprocess
@@ -195,10 +196,10 @@ def test_older_checkpoint_format_without_checksum_still_reads(tmp_path):
     path = checkpoint.listing(tmp_path / "run")[-1]
     with np.load(path) as z:
         items = {k: z[k] for k in z.files}
-    meta = __import__("json").loads(str(items["meta"]))
+    meta = json.loads(str(items["meta"]))
     meta.pop("checksum")
     meta["version"] = 1
-    items["meta"] = np.array(__import__("json").dumps(meta))
+    items["meta"] = np.array(json.dumps(meta))
     np.savez(path, **items)
     assert checkpoint.read(path)[1]["version"] == 1
 

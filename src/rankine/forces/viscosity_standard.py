@@ -9,7 +9,7 @@ with nu the kinematic viscosity [m^2/s] and d = 3.
 Explicit, this Laplacian is stable only while nu dt lambda_max <= 2, and free of oscillation while
 nu dt lambda_max <= 1, where lambda_max = LAMBDA_MAX / (2r)^2 is its largest eigenvalue on the
 particle lattice (14.25 / (2r)^2, the mode that alternates from one particle to the next; measured
-on the 2r lattice with h = 4r, tests/unit/test_viscosity.py). At r = 0.01 m, nu = 0.01 m^2/s and
+on the 2r lattice with h = 4r, tests/physics/test_still_water.py). At r = 0.01 m, nu = 0.01 m^2/s and
 dt = 5 ms (SPlisHSPlasH's usual cflMaxTimeStepSize) nu dt lambda_max = 1.78: particle-scale motion
 flips sign every step instead of decaying, and water at rest never settles (rms speed 0.04 sqrt(g H)
 in a tank, against 0.005 at dt = 2 ms or nu = 0.001). So when the largest dt of the step (the
@@ -21,9 +21,9 @@ With m = 1 the result is the single explicit step, bit for bit.
 """
 from __future__ import annotations
 
-import quadrants as qd
-
 import math
+
+import quadrants as qd
 
 from ..kernels.cubic_spline import LAPLACIAN_EPS, laplacian_term
 from ..neighbors.grid import PairFactor, PairIndex

@@ -55,7 +55,10 @@ class TimeStepper:
         if self.method == 0:
             return sim.dt
         c = sim.solver.sound_speed(sim)
-        return min(self.factor * CFL_CONSTANT * self.diameter / c, self.dt_max) if c > 0 else self.dt_max
+        return min(self._cfl(c), self.dt_max) if c > 0 else self.dt_max
+
+    def _cfl(self, speed: float) -> float:
+        return self.factor * CFL_CONSTANT * self.diameter / speed
 
     def next_dt(self, sim) -> float:
         f = sim.fluid
@@ -69,6 +72,6 @@ class TimeStepper:
         speed = max(self.max_speed, sim.bodies.max_speed) + c
         if speed < 1e-12:
             return self.dt_max
-        cfl = self.factor * CFL_CONSTANT * self.diameter / speed
+        cfl = self._cfl(speed)
         floor = 0.0 if c > 0 else self.dt_min        # sound is never under-resolved
         return min(max(cfl, floor), self.dt_max)
