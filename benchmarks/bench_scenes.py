@@ -82,7 +82,8 @@ def main():
                              capture_output=True, text=True)
         line = next((ln for ln in out.stdout.splitlines() if ln.startswith("RESULT ")), None)
         if line is None:
-            print(f"| {scene} | failed: {out.stderr.strip().splitlines()[-1] if out.stderr.strip() else out.returncode} |")
+            print(f"| {scene} | failed: "
+                  f"{out.stderr.strip().splitlines()[-1] if out.stderr.strip() else out.returncode} |")
             continue
         r = json.loads(line[7:])
         stages = ", ".join(f"{k} {v:.1f}" for k, v in r["top_stages"])

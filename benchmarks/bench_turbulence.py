@@ -3,7 +3,8 @@
 Usage:
   python benchmarks/bench_turbulence.py cost   [--radius 0.0063] [--warmup 100] [--steps 60] [--models none,rankine,...]
                                                [--no-splishsplash]
-  python benchmarks/bench_turbulence.py curves [--radius 0.0063] [--until 1.0] [--out benchmarks/results/turbulence_curves] [--models ...]
+  python benchmarks/bench_turbulence.py curves [--radius 0.0063] [--until 1.0] [--out
+  benchmarks/results/turbulence_curves] [--models ...]
                                                [--splishsplash]
 
 Models are named as the material's vorticityMethod, with block entries after '@' joined by '+'
@@ -32,7 +33,6 @@ import argparse
 import json
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
@@ -177,7 +177,8 @@ def cost(a, tmp, env):
         rk = _run(RANKINE_COST, [str(_scene_file(tmp, a.radius, model, False)), str(a.steps), str(a.warmup)], env)
         sp = {}
         if model_params(model)[0] in SPLISH_IDS and not a.no_splishsplash:
-            sp = _run(SPLISH, [str(_scene_file(tmp, a.radius, model, True)), str(a.steps), str(tmp / "out"), str(a.warmup)],
+            sp = _run(SPLISH, [str(_scene_file(tmp, a.radius, model, True)), str(a.steps), str(tmp / "out"),
+                               str(a.warmup)],
                       dict(env, LD_PRELOAD="/lib/x86_64-linux-gnu/libGLdispatch.so.0"))
         rows[model] = (rk, sp)
         print(f"# {model}: rankine {rk} | splishsplash {sp}", flush=True)
@@ -258,7 +259,8 @@ def main():
     ap.add_argument("--no-splishsplash", action="store_true", help="cost: rankine only")
     ap.add_argument("--no-rankine", action="store_true", help="curves: SPlisHSPlasH's runs only (with --splishsplash)")
     ap.add_argument("--splishsplash", action="store_true",
-                    help="curves: also SPlisHSPlasH 2.19's models on the same scene (its energy added is not known: nan)")
+                    help="curves: also SPlisHSPlasH 2.19's models on the same scene (its energy added is not known: "
+                         "nan)")
     a = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="rk_turb_"))
     shutil.copy(BOX, tmp / "UnitBox.obj")

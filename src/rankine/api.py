@@ -62,7 +62,8 @@ def check_output_dir(out, loaded, force: bool, resume: bool = False) -> None:
         if meta["scene_hash"] != checkpoint.scene_hash(loaded.scene) and not force:
             raise checkpoint.CheckpointError(
                 f"{out}: its checkpoint is of a different scene than {loaded.source} (only the end time, checkpoint "
-                "settings and stability limits may change on resume); pass --force to resume it under this scene anyway")
+                "settings and stability limits may change on resume); pass --force to resume it under this scene "
+                "anyway")
         return
     if force:
         return
@@ -75,8 +76,9 @@ def check_output_dir(out, loaded, force: bool, resume: bool = False) -> None:
     info = _read_run(out) or {}
     found = checkpoint.newest(out)
     if info.get("status") != "finished" and found is not None:
-        raise OutputExistsError(f"{out} holds an unfinished run of this scene (checkpoint at t = {found[2]['t']:.6g} s, "
-                                f"step {found[2]['step_count']}); `rankine resume {out}` continues it, --force starts over")
+        raise OutputExistsError(f"{out} holds an unfinished run of this scene (checkpoint at t = "
+                                f"{found[2]['t']:.6g} s, step {found[2]['step_count']}); `rankine resume {out}` "
+                                "continues it, --force starts over")
 
 
 def end_condition(loaded, until=None, steps=None) -> tuple[float | None, int | None]:
@@ -126,7 +128,8 @@ def run_to_directory(scene, out, until=None, steps=None, callbacks=(), overrides
                      preview=True, resume=False, stop=None):
     """Build ``scene`` (anything load_scene takes), run it, write frames, stats, checkpoints and a
     picture into ``out``. Like ``rankine run``, an OUT that holds another scene's run or an unfinished
-    run is refused (OutputExistsError) unless ``force`` (which deletes it). ``resume=True`` continues from OUT's newest checkpoint instead (the frames
+    run is refused (OutputExistsError) unless ``force`` (which deletes it). ``resume=True`` continues from OUT's
+    newest checkpoint instead (the frames
     and stats rows after it are written again, never twice). ``stop``: a checkpoint.StopOnSignal
     the caller's signal handlers set (the run then stops after a complete step, with a checkpoint,
     raising RunInterrupted). A file that cannot be written (full disk, removed or read-only

@@ -10,7 +10,7 @@
                  [--size WxH] [--frames A:B:S] [--clim LO,HI] [-o DIR] [--no-movie] [--quiet]
   rankine compare OUT_A OUT_B ... -o DIR [--times T1,T2,...] [--columns N] [--color C] [--camera VIEW] [--surface]
                   [--quiet]
-  rankine sweep SCENE --vary KEY=V1,V2,... [--vary ...] -o DIR [--set KEY=VALUE]... [--until T] [--steps N]
+  rankine sweep SCENE --vary KEY=V1,V2,... [--vary ...] -o DIR [--set KEY=VALUE]... [--until T] [--steps N] [--quiet]
                 [--scheduler ADDRESS] [--workers N] [--no-compare]
   rankine scenes
 
@@ -74,7 +74,8 @@ def _parser() -> argparse.ArgumentParser:
                         "resume a checkpoint under a changed scene")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--no-preview", action="store_true", help="skip preview.png")
-    c = sub.add_parser("resume", help="continue a run directory from its newest checkpoint, with the scene it was started with")
+    c = sub.add_parser("resume", help="continue a run directory from its newest checkpoint, with the scene it was "
+                                      "started with")
     c.add_argument("out", help="run directory (holds run.json and checkpoints/)")
     c.add_argument("--until", type=float, help="simulated end time [s] (default: the run's own)")
     c.add_argument("--steps", type=int, help="number of further steps (default: to the run's own end)")
@@ -95,7 +96,8 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     d = sub.add_parser("render", help="pictures (PNG per frame) and a movie (MP4) of a run")
     d.add_argument("out", help="run directory")
-    d.add_argument("--surface", action="store_true", help="draw the surface meshes (made when missing) instead of particles")
+    d.add_argument("--surface", action="store_true", help="draw the surface meshes (made when missing) instead of "
+                                                          "particles")
     from .post.render import COLORS
     d.add_argument("--color", default="speed", choices=list(COLORS), help="speed (default), vorticity or density")
     d.add_argument("--camera", help="iso (default), front, side, top, or X,Y,Z[:FX,FY,FZ] (position[:focal point], m)")
@@ -125,8 +127,11 @@ def _parser() -> argparse.ArgumentParser:
     w.add_argument("--until", type=float, help="simulated end time [s] (default: Configuration.stopAt)")
     w.add_argument("--steps", type=_positive_int, help="number of steps per run")
     w.add_argument("--scheduler", help="address of an existing Dask scheduler (default: a local cluster)")
-    w.add_argument("--workers", type=_positive_int, help="local cluster workers (default: one per core, at most one per run)")
+    w.add_argument("--workers", type=_positive_int, help="local cluster workers (default: one per core, at most one "
+                                                         "per run)")
     w.add_argument("--no-compare", action="store_true", help="skip the comparison")
+    w.add_argument("--quiet", action="store_true", help="no progress bar or per-run lines (failed runs are still "
+                                                        "reported)")
     sub.add_parser("scenes", help="list the built-in scenes")
     return p
 
@@ -147,7 +152,8 @@ class _Progress:
         self.bar = tqdm(total=total_steps if self.by_steps else round(total_time, 6), file=stream,
                         initial=0 if self.by_steps else round(sim.t, 6),
                         unit="step" if self.by_steps else "s", mininterval=0.1 if tty else 10.0,
-                        bar_format=("{l_bar}{bar}| {n_fmt}/{total_fmt} steps [{elapsed}<{remaining}{postfix}]" if self.by_steps
+                        bar_format=("{l_bar}{bar}| {n_fmt}/{total_fmt} steps [{elapsed}<{remaining}{postfix}]"
+                                    if self.by_steps
                                     else "{l_bar}{bar}| t = {n:.3f}/{total:.3f} s [{elapsed}<{remaining}{postfix}]"),
                         dynamic_ncols=tty)
         self.t0 = time.perf_counter()
@@ -226,7 +232,8 @@ class _NewWarnings:
 
 
 def _progress(a, until, steps, printed: int = 0):
-    return [_NewWarnings(printed)] + ([] if a.quiet else [_Progress(until if steps is None else None, steps, sys.stderr)])
+    return [_NewWarnings(printed)] + ([] if a.quiet else [_Progress(until if steps is None else None, steps,
+                                                                    sys.stderr)])
 
 
 def _finish(sim, out, t0) -> int:
@@ -340,8 +347,14 @@ def _cmd_compare(a) -> int:
 def _cmd_sweep(a) -> int:
     from .post.sweep import sweep
 
+    def bar(total):
+        from tqdm import tqdm
+        return tqdm(total=total, desc="sweep", unit="run", file=sys.stderr,
+                    mininterval=0.1 if sys.stderr.isatty() else 10.0)
+
     table, results = sweep(a.scene, a.vary, a.out, sets=a.overrides, until=a.until, steps=a.steps,
-                           scheduler=a.scheduler, workers=a.workers, compare_runs=not a.no_compare)
+                           scheduler=a.scheduler, workers=a.workers, compare_runs=not a.no_compare,
+                           progress=bar, quiet=a.quiet)
     failed = [v for v in table if results.get(v.out, (1,))[0] != 0]
     print(f"rankine: sweep of {len(table)} runs, {len(table) - len(failed)} finished, {len(failed)} failed; "
           f"table in {a.out}/sweep.csv")
@@ -396,7 +409,8 @@ def main(argv=None) -> int:
         return 130
     except Exception as exc:               # a bug: one line here, the traceback in a log file
         log = _crash_log()
-        print(f"rankine: internal error: {type(exc).__name__}: {exc} (a bug; the details are in {log})", file=sys.stderr)
+        print(f"rankine: internal error: {type(exc).__name__}: {exc} (a bug; the details are in {log})",
+              file=sys.stderr)
         return 3
 
 

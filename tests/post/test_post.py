@@ -1,5 +1,6 @@
 """Surfaces, pictures, movies, comparisons and sweeps of real (tiny) runs."""
 import csv
+import json
 import math
 
 import numpy as np
@@ -138,7 +139,16 @@ def test_surface_command_writes_each_format(runs, fmt):
         assert {"vx", "vy", "vz", "speed", "nx", "density"} <= set(m.point_data)
     if fmt in ("vtk", "vtu"):
         assert m.point_data["velocity"].shape == (len(m.points), 3)
-        assert (a / "surface" / "surface.pvd").exists()
+    # a time index for ParaView in every format: a .pvd for VTK XML, its JSON file series for the rest
+    frame_time = next(f.time for f in RunDir(a).frames if f.index == 4)
+    if fmt == "vtu":
+        from rankine.io.vtk import read_pvd
+        entries = read_pvd(a / "surface" / "surface.pvd")
+    else:
+        series = json.loads((a / "surface" / f"surface.{fmt}.series").read_text())
+        assert series["file-series-version"] == "1.0"
+        entries = [(e["time"], e["name"]) for e in series["files"]]
+    assert entries == [(pytest.approx(frame_time, abs=1e-9), f"surface_00004.{fmt}")]
 
 
 def test_frames_have_a_paraview_time_index(runs):
@@ -163,7 +173,8 @@ def test_compare_two_runs_writes_grid_curves_and_labels(runs, tmp_path):
 def test_labels_name_only_what_differs_and_skip_unused_model_blocks(tmp_path):
     import json
 
-    scenes = {"rk02": ("rankine", {"Wang et al. 2020": {"beta": 0.2}}), "rk04": ("rankine", {"Wang et al. 2020": {"beta": 0.4}}),
+    scenes = {"rk02": ("rankine", {"Wang et al. 2020": {"beta": 0.2}}), "rk04": ("rankine",
+                                                                                 {"Wang et al. 2020": {"beta": 0.4}}),
               "mp02": ("micropolar", {"Bender et al. 2017": {"vorticity": 0.2}}),
               "mp04": ("micropolar", {"Bender et al. 2017": {"vorticity": 0.4}})}
     dirs = []
@@ -171,16 +182,19 @@ def test_labels_name_only_what_differs_and_skip_unused_model_blocks(tmp_path):
         d = tmp_path / name
         d.mkdir()
         scene = rankine.load_scene("dam_break", {"Materials.0.vorticityMethod": method,
-                                                 **{f"Materials.0.{b}.{k}": v for b, kv in block.items() for k, v in kv.items()}})
+                                                 **{f"Materials.0.{b}.{k}": v for b, kv in block.items() for k,
+                                                    v in kv.items()}})
         (d / "scene.json").write_text(json.dumps(scene.scene.model_dump(mode="json", by_alias=True)))
         dirs.append(RunDir(d))
     assert differences(dirs) == ["beta=0.2, vorticityMethod=rankine", "beta=0.4, vorticityMethod=rankine",
-                                 "vorticity=0.2, vorticityMethod=micropolar", "vorticity=0.4, vorticityMethod=micropolar"]
+                                 "vorticity=0.2, vorticityMethod=micropolar", "vorticity=0.4, "
+                                                                              "vorticityMethod=micropolar"]
 
 
 @pytest.mark.slow
 def test_sweep_on_a_local_dask_cluster(tmp_path, capsys):
-    rc = main(["sweep", "dam_break", "--vary", "Materials.0.viscosity=0.01,0.02", "--vary", "Configuration.speedLimit=0,0.05",
+    rc = main(["sweep", "dam_break", "--vary", "Materials.0.viscosity=0.01,0.02", "--vary",
+               "Configuration.speedLimit=0,0.05",
                "-o", str(tmp_path), "--set", "Configuration.particleRadius=0.05", "--until", "0.1", "--workers", "2"])
     err = capsys.readouterr().err
     assert rc == 1                                           # two of the four variants fail, and say so
@@ -198,6 +212,15 @@ def test_sweep_on_a_local_dask_cluster(tmp_path, capsys):
     assert (tmp_path / "compare" / "grid.png").exists() and (tmp_path / "compare" / "curves.png").exists()
     for r in ("viscosity=0.01_speedLimit=0", "viscosity=0.02_speedLimit=0"):
         assert float(list(csv.DictReader(open(tmp_path / "runs" / r / "stats.csv")))[-1]["time"]) >= 0.1 - 1e-9
+    assert "sweep: 100%" in err and "4/4" in err                # the progress bar counted every run
+
+    # --quiet: no bar and no per-run lines; a failed run is still reported
+    rc = main(["sweep", "dam_break", "--vary", "Configuration.speedLimit=0,0.05", "-o", str(tmp_path / "quiet"),
+               "--set", "Configuration.particleRadius=0.05", "--until", "0.05", "--workers", "2", "--quiet",
+               "--no-compare"])
+    err = capsys.readouterr().err
+    assert rc == 1
+    assert err.count("FAILED (exit 1)") == 1 and ": finished in" not in err and "sweep:" not in err, err
 
 
 def test_sweep_refuses_a_bad_key_before_running(tmp_path, capsys):

@@ -19,8 +19,11 @@ CASES = {
                                              "Configuration.timeStepSize": 0.002,
                                              "Materials.0.vorticityMethod": "rankine"}),
     # IISPH + micropolar, CFL step (dt depends on the state: must also continue exactly)
-    "iisph_micropolar_cfl": ("dam_break", {"Configuration.particleRadius": 0.03, "Configuration.simulationMethod": "iisph",
+    "iisph_micropolar_cfl": ("dam_break", {"Configuration.particleRadius": 0.03,
+                                           "Configuration.simulationMethod": "iisph",
                                            "Materials.0.vorticityMethod": "micropolar"}),
+    # cflMethod 2: dt follows the density solve's iteration count, which the checkpoint must carry
+    "dfsph_cfl_iterations": ("dam_break", {"Configuration.particleRadius": 0.03, "Configuration.cflMethod": 2}),
     # an animated body (the stick) with the Rankine refinement
     "animated_body": ("stirring", {"Configuration.particleRadius": 0.04}),
     # an emitter, a sink and removal at the domain: the particle count changes

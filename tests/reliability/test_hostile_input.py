@@ -44,7 +44,9 @@ scalars = st.one_of(st.none(), st.booleans(), st.integers(-10**12, 10**12),
                     st.floats(allow_nan=True, allow_infinity=True), st.floats(-2.0, 2.0),
                     st.sampled_from(NAMES), st.text(max_size=6))
 garbage = st.recursive(scalars, lambda inner: st.one_of(st.lists(inner, max_size=4),
-                                                        st.dictionaries(st.sampled_from(["type", "start", "end", "phases", "x", "id"]), inner, max_size=3)),
+                                                        st.dictionaries(st.sampled_from(["type", "start", "end",
+                                                                                         "phases", "x", "id"]),
+                                                                        inner, max_size=3)),
                        max_leaves=8)
 # values a scene could hold: most such scenes build and run, so the fuzz reaches the solver too
 small = st.floats(0.02, 0.4)
@@ -53,7 +55,8 @@ plausible = st.one_of(small, st.integers(0, 6), st.sampled_from(NAMES[:12]), st.
                       st.lists(st.lists(st.floats(-1.0, 1.5), min_size=3, max_size=3), min_size=2, max_size=2),
                       st.fixed_dictionaries({"phases": st.lists(st.fixed_dictionaries(
                           {"type": st.sampled_from(["twist", "circle", "keyframes", "spin"]),
-                           "duration": st.one_of(st.none(), small), "angularVelocity": st.floats(-10, 10)}), max_size=2)}))
+                           "duration": st.one_of(st.none(), small), "angularVelocity": st.floats(-10,
+                                                                                                 10)}), max_size=2)}))
 values = st.one_of(plausible, plausible, garbage)
 
 
@@ -194,15 +197,21 @@ CASES = {
     "NaN": ("{\"Configuration\": {\"particleRadius\": NaN}}", "line 1: NaN is not a number"),
     "wrong type": ("{\"Configuration\": {\"particleRadius\": \"big\"}}", "Configuration.particleRadius"),
     "negative radius": ("{\"Configuration\": {\"particleRadius\": -0.1}}", "greater than 0"),
-    "zero-volume block": ("{\"FluidBlocks\": [{\"start\": [0,0,0], \"end\": [0,1,1]}]}", "FluidBlocks.0: the block has no volume"),
-    "too many particles": ("{\"Configuration\": {\"particleRadius\": 0.0001}, \"FluidBlocks\": [{\"start\": [0,0,0], \"end\": [1,1,1]}]}",
+    "zero-volume block": ("{\"FluidBlocks\": [{\"start\": [0,0,0], \"end\": [0,1,1]}]}", "FluidBlocks.0: the block "
+                                                                                         "has no volume"),
+    "too many particles": ("{\"Configuration\": {\"particleRadius\": 0.0001}, \"FluidBlocks\": [{\"start\": [0,0,0], "
+                           "\"end\": [1,1,1]}]}",
                            "FluidBlocks.0: 125,000,000,000 particles"),
-    "missing mesh": ("{\"RigidBodies\": [{\"geometryFile\": \"nope.obj\"}], \"FluidBlocks\": [{\"start\": [0,0,0], \"end\": [0.2,0.2,0.2]}]}",
+    "missing mesh": ("{\"RigidBodies\": [{\"geometryFile\": \"nope.obj\"}], \"FluidBlocks\": [{\"start\": [0,0,0], "
+                     "\"end\": [0.2,0.2,0.2]}]}",
                      "RigidBodies.0.geometryFile: mesh file not found"),
-    "fluid only inside a body": ("{\"RigidBodies\": [{\"shape\": \"box\"}], \"FluidBlocks\": [{\"start\": [-0.1,-0.1,-0.1], \"end\": [0.1,0.1,0.1]}]}",
+    "fluid only inside a body": ("{\"RigidBodies\": [{\"shape\": \"box\"}], \"FluidBlocks\": [{\"start\": "
+                                 "[-0.1,-0.1,-0.1], \"end\": [0.1,0.1,0.1]}]}",
                                  "no fluid particle is left outside the bodies"),
-    "emitter layer beyond the reserve": ("{\"Materials\": [{\"id\": \"Fluid\", \"maxEmitterParticles\": 10}], \"Emitters\": [{\"width\": 5, \"height\": 5}], "
-                                         "\"FluidBlocks\": [{\"start\": [0,0,0], \"end\": [0.2,0.2,0.2]}]}", "Emitters.0: a layer of 25 particles"),
+    "emitter layer beyond the reserve": ("{\"Materials\": [{\"id\": \"Fluid\", \"maxEmitterParticles\": 10}], "
+                                         "\"Emitters\": [{\"width\": 5, \"height\": 5}], "
+                                         "\"FluidBlocks\": [{\"start\": [0,0,0], \"end\": [0.2,0.2,0.2]}]}",
+                                         "Emitters.0: a layer of 25 particles"),
 }
 
 
@@ -233,7 +242,8 @@ def test_an_obstacle_smaller_than_the_sample_spacing_runs(workdir):
     ([1e-200, 1e-200, 1.0], 0, "RigidBodies.0 got no boundary samples"),
     ([1e308, 1.0, 1.0], 2, "RigidBodies.0: the particle count is not finite"),
 ])
-def test_a_body_scaled_to_nothing_or_beyond_floats_is_named_without_numpy_warnings(scale, rc_expected, expected, workdir):
+def test_a_body_scaled_to_nothing_or_beyond_floats_is_named_without_numpy_warnings(scale, rc_expected, expected,
+                                                                                   workdir):
     """Found by the fuzz: a body scaled to 1e-200 gave zero-length facet edges (numpy divided 0 by 0
     while sampling them) and one scaled to 1e308 overflowed its area before the clean error."""
     path = workdir / "scaled_body.json"
@@ -256,7 +266,7 @@ def test_broken_mesh_file_is_named(workdir):
         path.write_text(json.dumps({"RigidBodies": [{"geometryFile": mesh}],
                                     "FluidBlocks": [{"start": [0, 0, 0], "end": [0.2, 0.2, 0.2]}]}))
         rc, err = run_cli(["run", str(path), "-o", str(workdir / "m"), "--steps", "1", "--quiet", "--force"])
-        assert rc == 2 and f"RigidBodies.0.geometryFile" in err and mesh in err and "Traceback" not in err, err
+        assert rc == 2 and "RigidBodies.0.geometryFile" in err and mesh in err and "Traceback" not in err, err
 
 
 @pytest.mark.parametrize("args,expected", [

@@ -2,7 +2,6 @@
 every earlier file whole; `rankine resume` then finishes it with the same final state, frames and
 stats rows as a run that was never interrupted. Output directories are protected (--force)."""
 import csv
-import os
 import random
 import signal
 import subprocess
@@ -138,7 +137,8 @@ def test_output_directory_of_another_scene_needs_force(tmp_path, ref):
     r = rankine("run", ARGS[0], "-o", str(ref), *ARGS[1:], *other, "--resume")
     assert r.returncode == 2 and "different scene" in r.stderr
     copy = tmp_path / "copy"
-    r = rankine("run", ARGS[0], "-o", str(copy), *ARGS[1:3], "--set", "Configuration.particleRadius=0.03", "--steps", "2")
+    r = rankine("run", ARGS[0], "-o", str(copy), *ARGS[1:3], "--set", "Configuration.particleRadius=0.03", "--steps",
+                "2")
     assert r.returncode == 0
     r = rankine("run", ARGS[0], "-o", str(copy), *ARGS[1:3], "--set", "Configuration.particleRadius=0.04",
                 "--steps", "2", "--force")

@@ -18,7 +18,7 @@ import pytest
 from rankine.turbulence.rankine_wang2020 import core_radius
 from rankine.turbulence.vorticity import compute_curl
 
-from .lattice import D, Pairs, centre_index, interior, lattice_sim
+from .lattice import D, N, R, Pairs, centre_index, interior, lattice_sim
 
 NU, DT, BETA = 0.05, 0.005, 0.6
 
@@ -216,3 +216,49 @@ def test_gain_bound_is_the_worst_lattice_mode(lat):
     worst = max(gains, key=gains.get)
     assert worst == ((1, 0, 0), 4.0), gains
     assert gains[worst] == pytest.approx(GAIN_BOUND, rel=0.01)
+
+
+def _fill(sim):
+    """numpy (float64) h^2 sum_j (m_j / rho0) K_ij / SUPPORT_SUM over the fluid list, i included."""
+    from rankine.turbulence.rankine_wang2020 import SUPPORT_SUM
+
+    P, h = Pairs(sim), sim.h
+    V0 = sim.fluid.numpy("m").astype(np.float64) / sim.rho0
+    K = -np.einsum("pa,pa->p", P.g, P.xij) / np.einsum("pa,pa->p", P.xij, P.xij)
+    return P, h * h * (V0 * 96.0 / (np.pi * h ** 5) + np.bincount(P.I, V0[P.J] * K, P.n)) / SUPPORT_SUM
+
+
+def test_r1_average_is_whole_inside_and_tapers_where_the_support_is_cut(lat):
+    """R1's kernel average: weight K_ij = -gradW_ij . x_ij / r^2 (the list's stored factor), K(0) =
+    96 / (pi h^5) for i itself, scaled by the support's fill min(1, h^2 sum_j (m_j / rho0) K_ij /
+    SUPPORT_SUM), the share of a whole support that fluid occupies; SUPPORT_SUM is that sum on the
+    resting lattice. About 0.84 on a free face (the weight favours the nearest neighbours, most of
+    which a face keeps), about 3/4 next to a wall, 0.3 for a lone particle; a uniform loss is given
+    back in proportion."""
+    from rankine.turbulence.rankine_wang2020 import _kernel_lost
+
+    sim, model, _ = lat
+    P, fill = _fill(sim)
+    assert fill[interior(P.x)] == pytest.approx(1.0, rel=1e-3)
+    face = np.sum(np.abs(P.x) > (N / 2 - 1) * D, axis=1) == 1          # on one free face, not an edge
+    assert 0.75 < np.median(fill[face]) < 0.9
+    f, nb = sim.fluid, sim.neighbors
+    ideal = np.zeros((P.n, 3)); ideal[:, 2] = 1.0
+    _set(sim, "omega_ideal", ideal)
+    _set(sim, "omega_act", np.zeros((P.n, 3)))
+    _kernel_lost(f.n, f["V"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.fw, sim.h, sim.rho0, f["omega_ideal"],
+                 f["omega_act"], False, f["energy_lost"], f["delta_omega"], f["energy_cap"])
+    dw = f.numpy("delta_omega")
+    assert np.allclose(dw[:, :2], 0.0, atol=1e-6)
+    assert np.allclose(dw[:, 2], np.minimum(fill, 1.0), rtol=2e-3)
+
+    import rankine
+    L = 0.4                     # a closed box of water, 8 particles a side
+    box = rankine.build({"Configuration": {"particleRadius": R, "gravitation": [0, 0, 0]},
+                         "RigidBodies": [{"shape": "box", "translation": [L / 2] * 3, "scale": [L] * 3,
+                                          "isWall": True}],
+                         "FluidBlocks": [{"start": [0, 0, 0], "end": [L] * 3}]})
+    box.refresh_density()
+    P, fill = _fill(box)
+    near = np.sum((P.x < D) | (P.x > L - D), axis=1) == 1             # the layer on one wall, not an edge
+    assert 0.65 < np.median(fill[near]) < 0.85

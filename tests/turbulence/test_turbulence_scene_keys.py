@@ -39,7 +39,8 @@ def test_splishsplash_flat_micropolar_keys_run_unchanged():
     (1, "micropolar", "micropolar", "Bender et al. 2017", {"vorticity": 0.2}, "nu_t", 0.2),
     (2, "vorticity_confinement", "vorticity_confinement", "Vorticity confinement",
      {"vorticity": 0.3, "splishsplashSign": True}, "sign", -1.0),
-    (3, "vorticity_refinement", "vorticity_refinement", "Liu et al. 2021", {"kinetmaticViscosity": 0.02}, "nu_ideal", 0.02),
+    (3, "vorticity_refinement", "vorticity_refinement", "Liu et al. 2021", {"kinetmaticViscosity": 0.02}, "nu_ideal",
+     0.02),
     ("rankine", "rankine", "rankine", "Wang et al. 2020", {"beta": 0.4, "kinematicViscosity": 0.03}, "beta", 0.4),
 ])
 def test_methods_by_id_or_name_with_their_blocks(method, name, stage, block, params, attr, value):

@@ -1,34 +1,19 @@
 """Scene-level checks for the Rankine refinement and the three comparison models: S1 no energy added
 to a settled tank, S2 the inviscid vortex and the unsafe settings, S3 the energy added against each
-step's dissipation on a dam break (the paper's claims as such: test_paper_claims.py).
+step's dissipation on a dam break (the paper's claims as such: test_paper_claims.py). The measured
+values behind the bounds are in docs/turbulence.md.
 
-Measured on this machine (the numbers the assertions are built around, so a change shows):
-* S1, settled tank (r = 0.02 m, 1,200 particles, 1.5 s): mean kinetic energy over the last 0.5 s.
-  The baseline (no model) itself varies by 10-25 % under float-level perturbations (six runs from
-  positions moved by 1e-7 m: DFSPH 0.0088-0.0110 J, mean 0.0101; IISPH 0.0112-0.0128, mean 0.0123),
-  so each model is compared with that measured noise band. No model adds energy to a fluid at rest
-  beyond the solver's noise. Means of six: with DFSPH Rankine 0.0056, micropolar 0.0100, vorticity
-  confinement 0.0099, Liu 2021 0.0115 J (14 % over the baseline, about two standard errors: the
-  only model above it); with IISPH Rankine 0.0045, Liu 2021 0.0071 J.
-* S2, a Lamb-Oseen vortex tube (Gamma 0.5 m^2/s, sigma 0.12 m) in a closed 0.8 m box without
-  gravity or viscosity, 0.6 s at dt 5 ms: kinetic energy 19.8 J ->
-  16.4 (no model), 12.2 (beta 0.2), 7.5 (0.4), 5.3 (0.6); enstrophy 2000 -> 4280, 2650, 1130, 690.
-  **The paper's expectation that energy and enstrophy decay more slowly as beta grows is refuted
-  here: they decay faster, monotonically in beta.** Why: R drives the SPH curl towards the eq. 2
-  "ideal" vorticity in both directions. Without a viscosity model SPH's particle noise raises the
-  curl (the enstrophy doubles with no model), R counts that as excess (delta_omega < 0) and removes
-  it, and with nu = 0.05 m^2/s the ideal itself diffuses strongly (Re ~ 2 here; eq. 2 uses the
-  stability-limited 0.034 m^2/s at this dt). With nu = 0.005: 15.4 J, still below no model. With the
-  vorticity artificially lost (v scaled by 0.9) R does put energy back (the unit test below).
-  Kinetic energy never rises in a step at beta 0.6 (with no model it rises by up to 0.09 J from the
-  pressure solve; at beta 0.2 by 0.05 J).
-* S3, dam break (r = 0.025 m, 1 s, about 500 steps): Rankine's added energy exceeded the rest of the
-  step's dissipation in 1-2 steps, steps in which the solver itself added energy while R added
-  nothing there (R's largest addition in any step: 0.03 J; largest step dissipation 1.8-2.0 J); in
-  total R removed 37 J. Micropolar: 0-2 steps, +0.009 J in total; vorticity confinement: 6 steps,
-  up to 0.38 J, +0.64 J in total; vorticity refinement (Liu 2021): 2 steps, up to 0.88 J, and a
-  largest single addition of 0.35 J (-56 J in total). Runs differ slightly from run to run
-  (parallel reductions).
+* S1, settled tank (the built-in hydrostatic_tank at r = 0.02 m, 1,200 particles, 1.5 s): mean
+  kinetic energy over the last 0.5 s. The tank's residual motion is chaotic: positions moved by 1e-7 m
+  change it by 10-40 % (DFSPH, three runs: 0.0052-0.0072 J), so each model is compared with the base
+  solver's band from the same three perturbations. DFSPH with the Rankine refinement: 0.0070-0.0090 J.
+* S2, a Lamb-Oseen vortex tube (Gamma 0.5 m^2/s, sigma 0.12 m) in a closed 0.8 m box without gravity
+  or viscosity: giving back the vorticity SPH takes adds energy there (nothing damps the particle-scale
+  motion that energy went into); the loader warns, and limitEnergy holds it. The unsafe core radius
+  is limited and warned about; the literal setting blows up or is stopped by the monitor.
+* S3, dam break (r = 0.025 m, 1 s, about 540 steps): per step, the energy the refinement adds against
+  what the rest of the step dissipated. The solver itself adds energy in a few steps (splash impacts);
+  those steps are judged by the size of R's addition.
 """
 import functools
 
@@ -52,16 +37,18 @@ MODELS = ["rankine", "micropolar", "vorticity_confinement", "vorticity_refinemen
 NOISE_SEEDS = (0, 1, 2)
 JITTER = 1e-7          # m
 # Known to fail since fluid blocks start in contact with the floor (anchored lattice): the baseline's
-# residual motion fell from 0.0088-0.0110 J to 0.0052-0.0072 J, while DFSPH with the Rankine refinement
-# keeps 0.0081-0.0108 J and with Liu 2021 0.0082-0.0120 J (rms speeds 0.007 and 0.0075 sqrt(g H),
-# inside the still-water limit of 0.01 but 1.3-1.5x the baseline's energy): both models lift the
-# particle-scale noise of water at rest. Strict: the test fails as soon as a change makes them pass.
-KNOWN_NOISE_LIFT = {("dfsph", "rankine"), ("dfsph", "vorticity_refinement")}
+# residual motion fell from 0.0088-0.0110 J to 0.0052-0.0072 J, while DFSPH with Liu 2021 keeps
+# 0.0082-0.0120 J (rms speed 0.0075 sqrt(g H), inside the still-water limit of 0.01 but 1.5x the
+# baseline's energy): it lifts the particle-scale noise of water at rest. (The Rankine refinement did
+# too, 0.0081-0.0108 J, until its loss was weighted by the support's fill: now 0.0070-0.0090 J.)
+# Strict: the test fails as soon as a change makes it pass.
+KNOWN_NOISE_LIFT = {("dfsph", "vorticity_refinement")}
 
 
 @functools.cache
 def _tank_tail_energy(solver: str, model: str, seed: int = 0) -> float:
-    sim = rankine.build("hydrostatic_tank", {"Configuration.particleRadius": 0.02, "Configuration.simulationMethod": solver,
+    sim = rankine.build("hydrostatic_tank", {"Configuration.particleRadius": 0.02,
+                                             "Configuration.simulationMethod": solver,
                                              "Configuration.maxError": 0.05, "Materials.0.vorticityMethod": model})
     if seed:
         x = sim.fluid.numpy("x")
@@ -196,8 +183,10 @@ def test_s3_dam_break_energy_added_against_dissipation(model):
           f"step's dissipation, by up to {max(over.max(), 0):.3f} J (largest dissipation {rest.max():.3f} J)")
     assert added.sum() < rest.sum()                          # no surge over the run
     if model == "rankine":
-        # the paper's claim, per step. It fails in a few steps where the solver itself added energy
-        # (the rest of the step's "dissipation" is negative); there R's own addition must be small:
-        # at most 1 % of the steps, and R adds under 2 % of the largest per-step dissipation in them
-        assert bad.mean() <= 0.01
+        # the paper's claim, per step: R gives back no more than the rest of the step dissipated. In
+        # steps where the rest dissipated (rest > 0) that holds in all but 1 % of the steps at most
+        # (measured: 0 of 535). In steps where the solver itself added energy (rest <= 0: splash impacts,
+        # 1 of 535 measured) any addition exceeds the "dissipation"; there R's own must be small, under
+        # 2 % of the largest per-step dissipation (measured: 0.005 J against 2.46 J)
+        assert (bad & (rest > 0)).mean() <= 0.01
         assert added[bad].max(initial=0.0) < 0.02 * rest.max()

@@ -25,7 +25,8 @@ def jet(emitter, sinks=(), t_end=1.0, material=None, domain=((-0.2, -0.5, -0.5),
 
 def test_box_emitter_volume_and_spacing():
     U, W, H, T = 1.0, 0.2, 0.12, 0.5
-    sim, st = jet({"type": 0, "size": [W, H], "translation": [0, 0, 0], "velocity": U, "emitEndTime": T}, t_end=T + 0.05)
+    sim, st = jet({"type": 0, "size": [W, H], "translation": [0, 0, 0], "velocity": U, "emitEndTime": T},
+                  t_end=T + 0.05)
     per_layer = round(W / D) * round(H / D)
     layers = int(np.floor(U * T / D + 1e-9)) + 1              # layers due at 0, d/U, ..., <= T
     assert st["n_emitted"] == layers * per_layer == sim.fluid.n

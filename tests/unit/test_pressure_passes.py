@@ -166,7 +166,8 @@ def test_viscosity_matches_numpy_sum(sim):
     tf = (m[j] / rho[j]) * np.einsum("ij,ij->i", v[i] - v[j], xij) / (np.einsum("ij,ij->i", xij, xij) + 0.01 * h * h)
     tb = (rho0 * vol[b] / rho[ib]) * np.einsum("ij,ij->i", v[ib] - vb[b], xib) / (
         np.einsum("ij,ij->i", xib, xib) + 0.01 * h * h)
-    ref = 10.0 * (nu * _sum(i, tf[:, None] * grad_w_np(xij, h), n) + nu_b * _sum(ib, tb[:, None] * grad_w_np(xib, h), n))
+    ref = 10.0 * (nu * _sum(i, tf[:, None] * grad_w_np(xij, h), n) + nu_b * _sum(ib, tb[:, None] * grad_w_np(xib, h),
+                                                                                 n))
     f["a"].fill(0.0)
     StandardViscosity(nu, nu_b).apply(sim)
     got = f.numpy("a")

@@ -3,6 +3,7 @@ addresses of package indexes, no words about the development process, and nothin
 folder outside the checkout. Scans every file git tracks (text files)."""
 import re
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -38,3 +39,10 @@ def test_tracked_files_are_clean(what):
             if rx.search(line):
                 hits.append(f"{path.relative_to(ROOT)}:{n}: {line.strip()[:100]}")
     assert not hits, f"{what} in {len(hits)} lines:\n" + "\n".join(hits[:20])
+
+
+def test_the_code_passes_the_linter():
+    """ruff, configured in pyproject.toml (line length 120, pycodestyle and pyflakes rules)."""
+    r = subprocess.run([sys.executable, "-m", "ruff", "check", "--no-cache", "src", "tests", "benchmarks"], cwd=ROOT,
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-1000:]

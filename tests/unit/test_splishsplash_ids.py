@@ -11,7 +11,6 @@ from pathlib import Path
 
 import pytest
 
-import rankine
 from rankine.scene.load import SceneError, load_scene
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "scenes"

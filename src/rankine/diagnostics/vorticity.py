@@ -7,10 +7,11 @@ and gives the enstrophy column, so a baseline run is measured exactly like a run
 from __future__ import annotations
 
 from ..particles.container import FieldSpec
+from ..sim.stage import Stage
 from ..turbulence.vorticity import compute_curl
 
 
-class VorticityDiagnostic:
+class VorticityDiagnostic(Stage):
     name = "vorticity"
     writes = "nothing"
     vorticity_field = "vorticity"

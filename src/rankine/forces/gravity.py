@@ -5,6 +5,7 @@ import quadrants as qd
 
 from .. import backend
 from ..neighbors.grid import vec3
+from ..sim.stage import Stage
 
 
 @qd.kernel
@@ -14,7 +15,7 @@ def _kernel_set_acceleration(n: qd.i32, a: qd.template(), g: vec3, serial: qd.te
         a[i] = g
 
 
-class Gravity:
+class Gravity(Stage):
     name = "gravity"
     writes = "acceleration"
 

@@ -28,6 +28,7 @@ import quadrants as qd
 from ..kernels.cubic_spline import LAPLACIAN_EPS, laplacian_term
 from ..neighbors.grid import PairFactor, PairIndex
 from ..particles.container import FieldSpec
+from ..sim.stage import Stage
 
 DIM = 3
 LAMBDA_MAX = 14.25     # largest eigenvalue of the discrete Laplacian above x (2r)^2, on the 2r lattice
@@ -83,7 +84,7 @@ def _kernel_net(n: qd.i32, w: qd.template(), v: qd.template(), inv_dt: qd.f32, a
         a[i] += (w[i] - v[i]) * inv_dt
 
 
-class StandardViscosity:
+class StandardViscosity(Stage):
     name = "viscosity"
     writes = "acceleration"
 

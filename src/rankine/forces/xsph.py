@@ -10,6 +10,7 @@ import quadrants as qd
 
 from ..kernels.cubic_spline import w
 from ..neighbors.grid import PairIndex
+from ..sim.stage import Stage
 
 
 @qd.kernel
@@ -31,7 +32,7 @@ def _kernel_xsph(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template()
         a[i] += acc / dt
 
 
-class XSPH:
+class XSPH(Stage):
     name = "xsph"
     writes = "acceleration"
 

@@ -37,6 +37,15 @@ def write_pvd(path, entries: list[tuple[float, str]]) -> None:
                           f"{rows}\n  </Collection>\n</VTKFile>\n")
 
 
+def write_series(path, entries: list[tuple[float, str]]) -> None:
+    """ParaView's file-series index (``NAME.EXT.series``, JSON) for files a .pvd cannot list (PLY, OBJ,
+    legacy VTK: a .pvd holds VTK XML files only): (time [s], file name relative to the index)."""
+    import json
+
+    files = [{"name": name, "time": float(f"{t:.9g}")} for t, name in entries]
+    Path(path).write_text(json.dumps({"file-series-version": "1.0", "files": files}, indent=1) + "\n")
+
+
 def read_pvd(path) -> list[tuple[float, str]]:
     """The (time, file) entries of a .pvd written by write_pvd (or ParaView); [] if unreadable."""
     import xml.etree.ElementTree as ET

@@ -11,7 +11,8 @@ OUT/surface/surface_NNNNN.ply   binary PLY (Blender, Houdini, MeshLab): vertices
                                 vx vy vz, speed, density (and wx wy wz); triangles
              .obj               (--format obj) vertices, normals, triangles (OBJ has no other data)
              .vtk / .vtu        (--format vtk|vtu) legacy VTK 4.2 / XML (ParaView), all arrays
-OUT/surface/surface.pvd         ParaView collection of the meshes with their simulated times
+OUT/surface/surface.pvd         (vtu) ParaView collection of the meshes with their simulated times
+OUT/surface/surface.FMT.series  (ply, obj, vtk) the same as ParaView's file-series index (a .pvd lists VTK XML only)
 """
 from __future__ import annotations
 
@@ -21,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..io.output import atomic
-from ..io.vtk import write_pvd
+from ..io.vtk import write_pvd, write_series
 from .rundir import RunDir, RunDirError
 
 FORMATS = ("ply", "obj", "vtk", "vtu")
@@ -111,7 +112,10 @@ def surface_run(out, fmt: str = "ply", frames: str | None = None, params: Surfac
                 write_mesh(tmp, v, f, data, fmt)
         written.append(path)
         index.append((fr.time, path.name))
-    if fmt in ("vtk", "vtu"):
+    if fmt == "vtu":
         with atomic(d / "surface.pvd") as tmp:
             write_pvd(tmp, index)
+    else:
+        with atomic(d / f"surface.{fmt}.series") as tmp:
+            write_series(tmp, index)
     return written

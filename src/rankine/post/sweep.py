@@ -46,7 +46,8 @@ def parse_vary(items: list[str]) -> dict[str, list[str]]:
     for item in items:
         key, eq, rest = item.partition("=")
         if not eq or not key.strip() or not rest.strip():
-            raise SweepError(f"--vary {item!r}: expected KEY=V1,V2,... e.g. 'Materials.0.Wang et al. 2020.beta=0.2,0.4'")
+            raise SweepError(f"--vary {item!r}: expected KEY=V1,V2,... e.g. 'Materials.0.Wang et al. "
+                             f"2020.beta=0.2,0.4'")
         values = rest.split(";") if ";" in rest else _split_top(rest)
         if key in out:
             raise SweepError(f"--vary {key}: given twice")
@@ -116,8 +117,12 @@ def _progress_of(v: Variant) -> str:
 
 
 def sweep(scene: str, vary: list[str], dest, sets=(), until=None, steps=None, scheduler: str | None = None,
-          workers: int | None = None, compare_runs: bool = True, stream=sys.stderr, poll: float = 5.0):
-    """Run every combination on Dask; returns (variants, results {out: (rc, wall, message)})."""
+          workers: int | None = None, compare_runs: bool = True, stream=None, poll: float = 5.0,
+          progress=None, quiet: bool = False):
+    """Run every combination on Dask; returns (variants, results {out: (rc, wall, message)}).
+    ``progress(total)`` makes a tqdm-like bar (update, set_postfix_str, write, close) advanced once per
+    finished run; without one, a line per finished run and a "running:" line every ``poll`` s go to
+    ``stream``. ``quiet`` prints only failed runs."""
     from ..extras import require
 
     distributed = require("dask.distributed", "sweep")
@@ -128,7 +133,8 @@ def sweep(scene: str, vary: list[str], dest, sets=(), until=None, steps=None, sc
     for v in table:             # a typo in a key or value fails here, before any run starts
         load_scene(scene, [*sets, *(f"{k}={x}" for k, x in v.values.items())])
     dest.mkdir(parents=True, exist_ok=True)
-    end = (["--until", str(until)] if until is not None else []) + (["--steps", str(steps)] if steps is not None else [])
+    end = (["--until", str(until)] if until is not None else []) + (["--steps",
+                                                                     str(steps)] if steps is not None else [])
     scene_arg = str(Path(scene).resolve()) if Path(scene).exists() else scene
     cluster = None
     if scheduler:
@@ -139,11 +145,23 @@ def sweep(scene: str, vary: list[str], dest, sets=(), until=None, steps=None, sc
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0")
         client = Client(cluster)
         threads = max(1, (os.cpu_count() or 1) // n)
-    print(f"rankine sweep: {len(table)} runs on {len(client.scheduler_info()['workers'])} Dask workers "
-          f"({scheduler or 'local cluster'}) into {dest / 'runs'}", file=stream)
+    stream = sys.stderr if stream is None else stream
+    bar = progress(len(table)) if progress is not None and not quiet else None
+
+    def say(line: str, always: bool = False):
+        if quiet and not always:
+            return
+        if bar is not None:
+            bar.write(line, file=stream)
+        else:
+            print(line, file=stream)
+
+    say(f"rankine sweep: {len(table)} runs on {len(client.scheduler_info()['workers'])} Dask workers "
+        f"({scheduler or 'local cluster'}) into {dest / 'runs'}")
     results: dict[Path, tuple[int, float, str]] = {}
     try:
-        futures = {client.submit(run_variant, scene_arg, str(v.out), [*sets, *(f"{k}={x}" for k, x in v.values.items())],
+        futures = {client.submit(run_variant, scene_arg, str(v.out), [*sets, *(f"{k}={x}" for k,
+                                                                               x in v.values.items())],
                                  end, threads, pure=False): v for v in table}
         pending = set(futures)
         done_iter = as_completed(futures, with_results=False)
@@ -162,14 +180,21 @@ def sweep(scene: str, vary: list[str], dest, sets=(), until=None, steps=None, sc
                     rc, wall, msg = -1, 0.0, f"{type(exc).__name__}: {exc}"
                 results[v.out] = (rc, wall, msg)
                 state = "finished" if rc == 0 else f"FAILED (exit {rc})"
-                print(f"[{len(results)}/{len(table)}] {v.label}: {state} in {wall:.1f} s; {msg}", file=stream)
+                say(f"[{len(results)}/{len(table)}] {v.label}: {state} in {wall:.1f} s; {msg}", always=rc != 0)
+                if bar is not None:
+                    bar.update(1)
             elif time.monotonic() - last_report >= poll:
                 last_report = time.monotonic()
                 running = ", ".join(f"{futures[f].label}: {_progress_of(futures[f])}" for f in pending)
-                print(f"  running: {running}", file=stream)
+                if bar is not None:
+                    bar.set_postfix_str(running, refresh=True)
+                else:
+                    say(f"  running: {running}")
             else:
                 time.sleep(0.2)
     finally:
+        if bar is not None:
+            bar.close()
         client.close()
         if cluster is not None:
             cluster.close()
@@ -178,7 +203,7 @@ def sweep(scene: str, vary: list[str], dest, sets=(), until=None, steps=None, sc
     if compare_runs and ok:
         from .compare import compare
         compare(ok, dest / "compare")
-        print(f"rankine sweep: comparison of {len(ok)} runs in {dest / 'compare'}", file=stream)
+        say(f"rankine sweep: comparison of {len(ok)} runs in {dest / 'compare'}")
     return table, results
 
 

@@ -9,14 +9,15 @@ from ..forces.viscosity_standard import StandardViscosity
 from ..forces.xsph import XSPH
 from ..geometry import shapes
 from ..geometry.mesh import GeometryError, load_mesh, offset_surface, place
-from ..geometry.sampling import inside_mesh, lattice_box, lattice_in_mesh, rotation_matrix, sample_surface
+from ..geometry.sampling import inside_mesh, lattice_box, lattice_in_mesh, sample_surface
 from ..geometry.triangles import close_pairs, is_watertight, merge_vertices
 from .. import pressure  # noqa: F401  (registers the pressure solvers)
 from .load import LoadedScene, SceneError, load_scene
 
 # Peak resident memory per fluid particle, measured: the stirring scene (1.48M fluid particles,
 # 0.44M boundary samples) peaks at 1.97 GB RSS (benchmarks/results_2026-12-14_cpu2_scenes.txt).
-BYTES_PER_PARTICLE = 1400        # 1.3 kB measured on the 1.48M stirring scene, plus the fluid-fluid list's room (4 entries, 92 B)
+# 1.3 kB measured on the 1.48M stirring scene, plus the fluid-fluid list's room (4 entries, 92 B)
+BYTES_PER_PARTICLE = 1400
 BYTES_PER_SAMPLE = 200           # a boundary sample: 6 fields, its grid entry, mesh sampling
 # Akinci samples are placed this many particle radii behind a wall's surface (into the solid).
 # A lattice of spacing 2r whose first layer is r from a flat single-layer Akinci wall reaches rest
@@ -77,7 +78,8 @@ class MemoryBudget:
         self.bytes += float(count) * per
         if self.bytes > self.available:
             raise SceneError(f"{self.loaded.source}: {where}: {count:,.0f} {what} at particleRadius {self.r} m; the "
-                             f"scene needs about {self.bytes / 2**30:,.3g} GiB of memory, {self.available / 2**30:,.3g} GiB "
+                             f"scene needs about {self.bytes / 2**30:,.3g} GiB of memory, "
+                             f"{self.available / 2**30:,.3g} GiB "
                              f"are available; enlarge particleRadius or shrink the scene")
 
 
@@ -152,7 +154,8 @@ def fluid_particles(loaded: LoadedScene, r: float, budget: MemoryBudget | None =
         s, t = np.asarray(b.scale, float), np.asarray(b.translation, float)
         lo, hi = np.asarray(b.start, float) * s + t, np.asarray(b.end, float) * s + t
         if np.any(hi - lo <= 0):
-            raise SceneError(f"{loaded.source}: FluidBlocks.{i}: the block has no volume (start {b.start}, end {b.end}, "
+            raise SceneError(f"{loaded.source}: FluidBlocks.{i}: the block has no volume (start {b.start}, end "
+                             f"{b.end}, "
                              f"scale {b.scale})")
         anchor = (0, 0, 0)
         if walls is not None and b.snapToWalls:

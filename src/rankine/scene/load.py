@@ -27,7 +27,8 @@ class SceneError(ValueError):
 # warning ("keys without effect") so that a scene never seems to do what it does not.
 KNOWN_IGNORED = {
     "Configuration": {"numberOfStepsPerRenderUpdate", "velocityUpdateMethod",
-                      "enableZSort", "enableRigidBodyExport", "enableRigidBodyVTKExport", "renderWalls", "cameraPosition", "cameraLookat", "pause", "pauseAt",
+                      "enableZSort", "enableRigidBodyExport", "enableRigidBodyVTKExport", "renderWalls",
+                      "cameraPosition", "cameraLookat", "pause", "pauseAt",
                       "enableAsyncExport", "enableObjectSplitting", "sim2D"},
     "Materials": {"colorMapType", "colorField", "renderMinValue", "renderMaxValue", "vorticity", "viscosityOmega",
                   "inertiaInverse", "kinematicViscosity", "kinetmaticViscosity"},
@@ -217,7 +218,8 @@ def _format_validation(exc: ValidationError, source: str) -> str:
         loc = ".".join(str(p) for p in e["loc"]) or "(top level)"
         msg = e["msg"].removeprefix("Value error, ")
         found = e.get("input")
-        shown = "" if isinstance(found, (dict, list)) and len(json.dumps(found, default=str)) > 60 else f" (found {json.dumps(found, default=str)})"
+        text = json.dumps(found, default=str)
+        shown = "" if isinstance(found, (dict, list)) and len(text) > 60 else f" (found {text})"
         if e["type"] == "missing":
             shown = ""
         lines.append(f"{loc}: {msg}{shown}")
@@ -254,7 +256,8 @@ def _unsupported(scene: Scene, source: str, warnings: list[str]):
     if cfg.simulationMethod not in registry.names("pressure"):
         raise SceneError(f"{source}: Configuration.{spl.refusal('simulationMethod', cfg.simulationMethod)}")
     if cfg.boundaryHandlingMethod != "akinci2012":
-        warnings.append(f"Configuration.boundaryHandlingMethod {spl.describe('boundaryHandlingMethod', cfg.boundaryHandlingMethod)}"
+        warnings.append(f"Configuration.boundaryHandlingMethod "
+                        f"{spl.describe('boundaryHandlingMethod', cfg.boundaryHandlingMethod)}"
                         " is not implemented; the walls are sampled with Akinci et al. 2012 boundary particles "
                         "(boundaryHandlingMethod 0) instead")
     if (cfg.model_extra or {}).get("sim2D"):
@@ -266,8 +269,6 @@ def _unsupported(scene: Scene, source: str, warnings: list[str]):
             warnings.append(f"Configuration.timeStepSize {cfg.timeStepSize:g} s is above WCSPH's acoustic limit "
                             f"0.4 (2r) / c = {limit:.3g} s (speed of sound c = {c:.3g} m/s); it will likely blow up "
                             "(use cflMethod 1, which accounts for c)")
-    if cfg.cflMethod == 2:
-        warnings.append("Configuration.cflMethod 2: the iteration-count part is not implemented; plain CFL (1) is used")
     if scene.AnimationFields:
         raise SceneError(f"{source}: AnimationFields: not supported (use Emitters, or an animated RigidBody)")
     if scene.TargetVelocityMotorHingeJoints:
@@ -290,7 +291,8 @@ def _unsupported(scene: Scene, source: str, warnings: list[str]):
             warnings.append(f"FluidBlocks.{i}.denseMode {b.denseMode} is sampled as the regular lattice (0)")
     for i, rb in enumerate(scene.RigidBodies):
         if rb.isDynamic:
-            raise SceneError(f"{source}: RigidBodies.{i}.isDynamic: dynamic (two-way coupled) rigid bodies are not supported")
+            raise SceneError(f"{source}: RigidBodies.{i}.isDynamic: dynamic (two-way coupled) rigid bodies are not "
+                             f"supported")
         if rb.isAnimated and rb.animation is None:
             warnings.append(f"RigidBodies.{i}.isAnimated: no 'animation' block; SPlisHSPlasH moves such bodies from a "
                             "script, which rankine does not run, so the body stays where it is (add an 'animation')")

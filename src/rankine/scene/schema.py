@@ -7,13 +7,13 @@ at the edge. Defaults are SPlisHSPlasH's unless a comment says otherwise.
 """
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Literal
 
 from pydantic import AliasChoices, BaseModel, ConfigDict, Field, field_validator, model_validator
 
-Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
-
 from .splishsplash import method_name
+
+Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 
 
 class _Block(BaseModel):
@@ -49,8 +49,13 @@ class ConfigBlock(_Block):
     timeStepSize: float = Field(0.001, ge=1e-7, description="(initial) time step [s]")
     gravitation: Vec3 = Field(default_factory=lambda: [0.0, -9.81, 0.0], description="[m/s^2]")
     simulationMethod: str = Field("dfsph", description="pressure solver: 4 'dfsph', 3 'iisph', 0 'wcsph'")
-    boundaryHandlingMethod: str = Field("Bender et al. 2019", description="SPlisHSPlasH 2.19 ids: 0 'akinci2012' (Akinci et al. 2012, the only one implemented), 1 Koschier and Bender 2017, 2 Bender et al. 2019 (SPlisHSPlasH's default), 3 Nogina and Sellan 2026; 1-3 run with Akinci boundary particles and a warning")
-    cflMethod: Literal[0, 1, 2] = Field(1, description="0 fixed dt, 1 CFL, 2 CFL (iteration-based part not implemented)")
+    boundaryHandlingMethod: str = Field("Bender et al. 2019", description=(
+        "SPlisHSPlasH 2.19 ids: 0 'akinci2012' (Akinci et al. 2012, the only one implemented), 1 Koschier and Bender "
+        "2017, 2 Bender et al. 2019 (SPlisHSPlasH's default), 3 Nogina and Sellan 2026; 1-3 run with Akinci boundary "
+        "particles and a warning"))
+    cflMethod: Literal[0, 1, 2] = Field(1, description=(
+        "0 fixed dt, 1 CFL, 2 CFL with the step adapted to the density solve's iteration count (x0.9 above 10, x1.1 "
+        "below 5, SPlisHSPlasH's rule)"))
     cflFactor: float = Field(0.5, gt=0)
     cflMinTimeStepSize: float = Field(0.0001, ge=1e-7, description="[s]")
     cflMaxTimeStepSize: float = Field(0.005, gt=0, description="[s]")
@@ -62,16 +67,32 @@ class ConfigBlock(_Block):
     enablePLYExport: bool = Field(False, description="frames/particles_NNNNN.ply (rankine key)")
     density0: float | None = Field(None, gt=0, description="rest density [kg/m^3] (older files put it here)")
     sortInterval: int = Field(25, ge=1, description="re-sort particles by grid cell every N steps (rankine key)")
-    particleMassFactor: float = Field(1.0, gt=0, le=2, description="rankine key: particle mass = factor rho0 (2r)^3; 1 puts the 2r lattice at rest density, as SPlisHSPlasH's fluid blocks; below 1 the fluid starts under-dense and contracts")
-    domain: list[Vec3] | None = Field(None, description="[[xmin,ymin,zmin],[xmax,ymax,zmax]] search domain [m] (rankine key; default: bounds of the scene + margin)")
-    computeVorticity: bool = Field(False, description="rankine key: compute the SPH curl (frames: vorticity; stats: enstrophy) without a turbulence model")
-    speedLimit: float | None = Field(None, ge=0, description="rankine key: stop when a particle is faster [m/s]; default 5x the fastest speed the scene drives (free fall over the domain height, emitters, bodies, initial velocities); 0 = off")
-    densityErrorLimit: float | None = Field(None, gt=0, description="rankine key: stop when the average density error exceeds this [% of rho0]; default 20x maxError, at least 1 %")
-    nonConvergedSteps: int = Field(25, ge=0, description="rankine key: stop when the density solve hits maxIterations this many steps in a row; 0 = off")
-    enableStateExport: bool = Field(False, description="SPlisHSPlasH: periodic state export; here it makes stateExportFPS set the checkpoint interval (checkpoints are on either way)")
-    stateExportFPS: float = Field(1.0, gt=0, description="SPlisHSPlasH: state exports per simulated second (used when enableStateExport is true and checkpointInterval is not given)")
-    checkpointInterval: float | None = Field(None, ge=0, description="rankine key: simulated seconds between checkpoints [s]; default 1 / stateExportFPS with enableStateExport, else 1 s; 0 = none (still at the end, on interruption and every checkpointWallInterval)")
-    checkpointWallInterval: float = Field(600.0, ge=0, description="rankine key: also checkpoint after this many wall-clock seconds without one [s]; 0 = off")
+    particleMassFactor: float = Field(1.0, gt=0, le=2, description=(
+        "rankine key: particle mass = factor rho0 (2r)^3; 1 puts the 2r lattice at rest density, as SPlisHSPlasH's "
+        "fluid blocks; below 1 the fluid starts under-dense and contracts"))
+    domain: list[Vec3] | None = Field(None, description=(
+        "[[xmin,ymin,zmin],[xmax,ymax,zmax]] search domain [m] (rankine key; default: bounds of the scene + margin)"))
+    computeVorticity: bool = Field(False, description=(
+        "rankine key: compute the SPH curl (frames: vorticity; stats: enstrophy) without a turbulence model"))
+    speedLimit: float | None = Field(None, ge=0, description=(
+        "rankine key: stop when a particle is faster [m/s]; default 5x the fastest speed the scene drives (free fall "
+        "over the domain height, emitters, bodies, initial velocities); 0 = off"))
+    densityErrorLimit: float | None = Field(None, gt=0, description=(
+        "rankine key: stop when the average density error exceeds this [% of rho0]; default 20x maxError, at least 1 "
+        "%"))
+    nonConvergedSteps: int = Field(25, ge=0, description=(
+        "rankine key: stop when the density solve hits maxIterations this many steps in a row; 0 = off"))
+    enableStateExport: bool = Field(False, description=(
+        "SPlisHSPlasH: periodic state export; here it makes stateExportFPS set the checkpoint interval (checkpoints "
+        "are on either way)"))
+    stateExportFPS: float = Field(1.0, gt=0, description=(
+        "SPlisHSPlasH: state exports per simulated second (used when enableStateExport is true and "
+        "checkpointInterval is not given)"))
+    checkpointInterval: float | None = Field(None, ge=0, description=(
+        "rankine key: simulated seconds between checkpoints [s]; default 1 / stateExportFPS with enableStateExport, "
+        "else 1 s; 0 = none (still at the end, on interruption and every checkpointWallInterval)"))
+    checkpointWallInterval: float = Field(600.0, ge=0, description=(
+        "rankine key: also checkpoint after this many wall-clock seconds without one [s]; 0 = off"))
     checkpointKeep: int = Field(2, ge=1, description="rankine key: how many of the newest checkpoints to keep")
     DFSPH: DFSPHParams = Field(default_factory=DFSPHParams)
     IISPH: IISPHParams = Field(default_factory=IISPHParams)
@@ -105,16 +126,31 @@ class ConfigBlock(_Block):
 class RankineParams(_Block):
     """[P] Wang et al. 2020, the Rankine-vortex refinement (turbulence/rankine_wang2020.py); the paper's
     beta, the rest as docs/turbulence.md decides them."""
-    beta: float = Field(0.6, ge=0, le=1, description="core-radius factor beta [-]: r_c = beta sqrt(4 alpha nu dt) (paper default 0.6); more beta, livelier flow")
-    kinematicViscosity: float = Field(0.05, ge=0, description="nu [m^2/s] of the core radius r_c (eqs. 4-5; a graphics-scale viscosity, Liu et al. 2021's default; water's 1e-6 does nothing)",
+    beta: float = Field(0.6, ge=0, le=1, description=(
+        "core-radius factor beta [-]: r_c = beta sqrt(4 alpha nu dt) (paper default 0.6); more beta, livelier flow"))
+    kinematicViscosity: float = Field(0.05, ge=0, description=(
+        "nu [m^2/s] of the core radius r_c (eqs. 4-5; a graphics-scale viscosity, Liu et al. 2021's default; water's "
+        "1e-6 does nothing)"),
                                       validation_alias=AliasChoices("kinematicViscosity", "kinetmaticViscosity"))
-    idealViscosity: float | Literal["material"] = Field("material", description="nu [m^2/s] of the ideal vorticity's diffusion (eq. 2): 'material' = the material's kinematic viscosity with viscosityMethod 1 (standard), else 0; or a number")
-    deltaOmega: Literal["lost", "signed"] = Field("lost", description="'lost': give back the magnitude of vorticity lost along the ideal, max(0, |w_ideal| - |w_act|); 'signed': the literal w_ideal - w_act, which also removes vorticity the flow gained and damps it")
-    limitEnergy: bool = Field(False, description="with deltaOmega 'lost': each particle gets back at most the mechanical energy its neighbourhood lost since the last step (for inviscid scenes, where the lost large-scale energy stays in particle-scale motion; it also weakens the refinement in viscous ones)")
+    idealViscosity: float | Literal["material"] = Field("material", description=(
+        "nu [m^2/s] of the ideal vorticity's diffusion (eq. 2): 'material' = the material's kinematic viscosity with "
+        "viscosityMethod 1 (standard), else 0; or a number"))
+    deltaOmega: Literal["lost", "signed"] = Field("lost", description=(
+        "'lost': give back the magnitude of vorticity lost along the ideal, max(0, |w_ideal| - |w_act|); 'signed': "
+        "the literal w_ideal - w_act, which also removes vorticity the flow gained and damps it"))
+    limitEnergy: bool = Field(False, description=(
+        "with deltaOmega 'lost': each particle gets back at most the mechanical energy its neighbourhood lost since "
+        "the last step (for inviscid scenes, where the lost large-scale energy stays in particle-scale motion; it "
+        "also weakens the refinement in viscous ones)"))
     core: bool = Field(True, description="solid-body core branch phi = 1 for r <= r_c (false: eq. 6 alone)")
-    idealModel: Literal["eq2", "frozen"] = Field("eq2", description="omega_ideal from eq. 2, or the stored vorticity alone (ablation)")
-    limitCoreRadius: bool = Field(True, description="limit r_c to 0.476 d, where the largest per-step gain 4.42 (r_c/d)^2 is 1 (false: literal method; the warning stays)")
-    limitDiffusion: bool = Field(True, description="limit nu in eq. 2 to 0.067 d^2/dt, half the explicit-Euler stability bound (false: literal; the warning stays)")
+    idealModel: Literal["eq2", "frozen"] = Field("eq2", description=(
+        "omega_ideal from eq. 2, or the stored vorticity alone (ablation)"))
+    limitCoreRadius: bool = Field(True, description=(
+        "limit r_c to 0.476 d, where the largest per-step gain 4.42 (r_c/d)^2 is 1 (false: literal method; the "
+        "warning stays)"))
+    limitDiffusion: bool = Field(True, description=(
+        "limit nu in eq. 2 to 0.067 d^2/dt, half the explicit-Euler stability bound (false: literal; the warning "
+        "stays)"))
 
     @field_validator("idealViscosity")
     @classmethod
@@ -134,15 +170,19 @@ class MicropolarParams(_Block):
 class ConfinementParams(_Block):
     """Vorticity confinement (Fedkiw 2001 / Macklin 2013 sign by default)."""
     vorticity: float = Field(0.01, ge=0, description="epsilon [m/s]")
-    splishsplashSign: bool = Field(False, description="use SPlisHSPlasH's minus sign (it damps vortices; for comparison)")
+    splishsplashSign: bool = Field(False, description=(
+        "use SPlisHSPlasH's minus sign (it damps vortices; for comparison)"))
 
 
 class RefinementParams(_Block):
     """Liu et al. 2021 stream-function vorticity refinement, SPlisHSPlasH names and defaults."""
     vorticity: float = Field(1.0, ge=0, description="refinement coefficient [-]")
-    kinematicViscosity: float = Field(0.05, ge=0, description="nu [m^2/s] of eq. 2 (SPlisHSPlasH spells it kinetmaticViscosity)",
+    kinematicViscosity: float = Field(0.05, ge=0, description=(
+        "nu [m^2/s] of eq. 2 (SPlisHSPlasH spells it kinetmaticViscosity)"),
                                       validation_alias=AliasChoices("kinematicViscosity", "kinetmaticViscosity"))
-    limitDiffusion: bool = Field(True, description="limit nu in eq. 2 to 0.067 d^2/dt, half the explicit-Euler stability bound, as the Rankine refinement does (false: SPlisHSPlasH's unlimited eq. 2, which blows up at fine resolution)")
+    limitDiffusion: bool = Field(True, description=(
+        "limit nu in eq. 2 to 0.067 d^2/dt, half the explicit-Euler stability bound, as the Rankine refinement does "
+        "(false: SPlisHSPlasH's unlimited eq. 2, which blows up at fine resolution)"))
 
 
 # per-method blocks in a material (SPlisHSPlasH's names) and their parameter models
@@ -165,21 +205,32 @@ def block_keys(model: type[BaseModel]) -> set[str]:
 class Material(_Block):
     id: str = "Fluid"
     density0: float = Field(1000.0, gt=0, description="rest density [kg/m^3]")
-    viscosityMethod: str = Field("standard", description="SPlisHSPlasH 2.19 ids: 0 'none', 1 'standard' (2-6 are refused: not implemented); 'xsph' by name (rankine's; no SPlisHSPlasH id)")
+    viscosityMethod: str = Field("standard", description=(
+        "SPlisHSPlasH 2.19 ids: 0 'none', 1 'standard' (2-6 are refused: not implemented); 'xsph' by name "
+        "(rankine's; no SPlisHSPlasH id)"))
     viscosity: float = Field(0.01, ge=0, description="kinematic viscosity [m^2/s] (standard) or XSPH coefficient [-]")
     viscosityBoundary: float = Field(0.0, ge=0, description="kinematic viscosity against boundaries [m^2/s]")
-    xsph: float = Field(0.0, ge=0, le=1, description="XSPH velocity smoothing coefficient [-], in addition to the viscosity method (rankine key)")
+    xsph: float = Field(0.0, ge=0, le=1, description=(
+        "XSPH velocity smoothing coefficient [-], in addition to the viscosity method (rankine key)"))
     xsphBoundary: float = Field(0.0, ge=0, le=1, description="XSPH coefficient against boundaries [-] (rankine key)")
-    vorticityMethod: str = Field("none", description="turbulence model, SPlisHSPlasH 2.19 ids: 0 'none', 1 'micropolar', 2 'vorticity_confinement', 3 'vorticity_refinement'; 'rankine' by name (no SPlisHSPlasH id)")
-    surfaceTensionMethod: str = Field("none", description="SPlisHSPlasH 2.19 ids 0-5; only 0 'none' is implemented (others are refused)")
-    dragMethod: str = Field("none", description="SPlisHSPlasH 2.19 ids 0-2; only 0 'none' is implemented (others are refused)")
-    elasticityMethod: str = Field("none", description="SPlisHSPlasH 2.19 ids 0-4; only 0 'none' is implemented (others are refused)")
+    vorticityMethod: str = Field("none", description=(
+        "turbulence model, SPlisHSPlasH 2.19 ids: 0 'none', 1 'micropolar', 2 'vorticity_confinement', 3 "
+        "'vorticity_refinement'; 'rankine' by name (no SPlisHSPlasH id)"))
+    surfaceTensionMethod: str = Field("none", description=(
+        "SPlisHSPlasH 2.19 ids 0-5; only 0 'none' is implemented (others are refused)"))
+    dragMethod: str = Field("none", description=(
+        "SPlisHSPlasH 2.19 ids 0-2; only 0 'none' is implemented (others are refused)"))
+    elasticityMethod: str = Field("none", description=(
+        "SPlisHSPlasH 2.19 ids 0-4; only 0 'none' is implemented (others are refused)"))
     micropolar: MicropolarParams = Field(default_factory=MicropolarParams, alias="Bender et al. 2017")
     confinement: ConfinementParams = Field(default_factory=ConfinementParams, alias="Vorticity confinement")
     refinement: RefinementParams = Field(default_factory=RefinementParams, alias="Liu et al. 2021")
     rankine: RankineParams = Field(default_factory=RankineParams, alias="Wang et al. 2020")
-    maxEmitterParticles: int = Field(10000, ge=0, description="emitted particles alive at once, beyond the initial fluid (SPlisHSPlasH default 10000); emitters pause while the reserve is full")
-    emitterReuseParticles: bool = Field(False, description="remove (and so reuse) particles that leave [emitterBoxMin, emitterBoxMax]")
+    maxEmitterParticles: int = Field(10000, ge=0, description=(
+        "emitted particles alive at once, beyond the initial fluid (SPlisHSPlasH default 10000); emitters pause "
+        "while the reserve is full"))
+    emitterReuseParticles: bool = Field(False, description=(
+        "remove (and so reuse) particles that leave [emitterBoxMin, emitterBoxMax]"))
     emitterBoxMin: Vec3 = Field(default_factory=lambda: [-1.0, -1.0, -1.0], description="[m]")
     emitterBoxMax: Vec3 = Field(default_factory=lambda: [1.0, 1.0, 1.0], description="[m]")
 
@@ -197,13 +248,17 @@ class Material(_Block):
 class FluidBlock(_Block):
     id: str = "Fluid"
     denseMode: int = Field(0, ge=0, le=2, description="0 regular lattice of spacing 2r (1, 2 are sampled as 0)")
-    snapToWalls: bool = Field(True, description="rankine key: a face within 2 r of a wall's surface is moved onto it and the lattice anchored there (first layer r from the surface), so the block starts in contact and at rest; false: the box as given, the lattice centred in it")
+    snapToWalls: bool = Field(True, description=(
+        "rankine key: a face within 2 r of a wall's surface is moved onto it and the lattice anchored there (first "
+        "layer r from the surface), so the block starts in contact and at rest; false: the box as given, the lattice "
+        "centred in it"))
     start: Vec3 = Field(description="box corner [m]")
     end: Vec3 = Field(description="opposite box corner [m]")
     translation: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="[m]")
     scale: Vec3 = Field(default_factory=lambda: [1.0, 1.0, 1.0])
     initialVelocity: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="[m/s]")
-    initialAngularVelocity: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="[rad/s] about the block centre")
+    initialAngularVelocity: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description=(
+        "[rad/s] about the block centre"))
 
     @model_validator(mode="after")
     def _box(self):
@@ -217,15 +272,24 @@ class FluidBlock(_Block):
 class MotionPhase(_Block):
     """One phase of a body's declared motion (rankine key). Positions and axes in m and world
     directions; the motion refers to the animation's ``center``, a point that moves with the body."""
-    type: Literal["twist", "circle", "keyframes"] = Field("twist", description="'twist': constant velocity and angular velocity; 'circle': the center moves on a circle (orientation kept); 'keyframes': piecewise linear translation and angle")
-    duration: float | None = Field(None, gt=0, description="[s]; only the last phase may leave it out (it then lasts forever; 'keyframes' default: its last key time)")
+    type: Literal["twist", "circle", "keyframes"] = Field("twist", description=(
+        "'twist': constant velocity and angular velocity; 'circle': the center moves on a circle (orientation kept); "
+        "'keyframes': piecewise linear translation and angle"))
+    duration: float | None = Field(None, gt=0, description=(
+        "[s]; only the last phase may leave it out (it then lasts forever; 'keyframes' default: its last key time)"))
     velocity: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="twist: velocity of the center [m/s]")
-    angularVelocity: float = Field(0.0, description="twist: rotation rate about axis through the center [rad/s], right-handed (negative = clockwise seen from the tip of axis)")
-    axis: Vec3 = Field(default_factory=lambda: [0.0, 1.0, 0.0], description="rotation axis (twist, keyframes) or circle normal (circle)")
+    angularVelocity: float = Field(0.0, description=(
+        "twist: rotation rate about axis through the center [rad/s], right-handed (negative = clockwise seen from "
+        "the tip of axis)"))
+    axis: Vec3 = Field(default_factory=lambda: [0.0, 1.0, 0.0], description=(
+        "rotation axis (twist, keyframes) or circle normal (circle)"))
     circleCenter: Vec3 | None = Field(None, description="circle: centre of the circle [m]")
-    radius: float | None = Field(None, gt=0, description="circle: checked against the distance of the body's center from the circle's axis [m]")
+    radius: float | None = Field(None, gt=0, description=(
+        "circle: checked against the distance of the body's center from the circle's axis [m]"))
     period: float | None = Field(None, description="circle: time of one revolution [s]; negative = the other way round")
-    keyframes: list[dict] = Field(default_factory=list, description="keyframes: [{time [s], translation [m] (of the center, relative to the phase start), angle [rad] (about axis)}]")
+    keyframes: list[dict] = Field(default_factory=list, description=(
+        "keyframes: [{time [s], translation [m] (of the center, relative to the phase start), angle [rad] (about "
+        "axis)}]"))
 
     @model_validator(mode="after")
     def _phase(self):
@@ -254,7 +318,8 @@ class MotionPhase(_Block):
 
 class Animation(_Block):
     """rankine key: a kinematic body's motion as phases, one after the other."""
-    center: Vec3 | None = Field(None, description="the body point the motion refers to [m] (default: the body's translation)")
+    center: Vec3 | None = Field(None, description=(
+        "the body point the motion refers to [m] (default: the body's translation)"))
     phases: list[MotionPhase] = Field(min_length=1)
 
     @model_validator(mode="after")
@@ -270,10 +335,17 @@ SHAPES = ("box", "sphere", "hemisphere", "cylinder", "propeller")
 
 class RigidBody(_Block):
     geometryFile: str | None = Field(None, description="OBJ/PLY/STL path, relative to the scene file")
-    shape: Literal[SHAPES] | None = Field(None, description="rankine key, instead of geometryFile: 'box' [-0.5,0.5]^3; 'sphere' radius 1; 'hemisphere' radius 1, flat side on y = 0; 'cylinder' radius 1, y in [-0.5, 0.5]; 'propeller' radius 1 about the y axis (see shapeParameters); scale sizes it")
-    shapeParameters: dict = Field(default_factory=dict, description="propeller: blades (3), pitch [rad] (0.5), hubRadius (0.2), hubHeight (0.3), bladeWidth (0.35), bladeThickness (0.06), in units of the radius")
+    shape: Literal[SHAPES] | None = Field(None, description=(
+        "rankine key, instead of geometryFile: 'box' [-0.5,0.5]^3; 'sphere' radius 1; 'hemisphere' radius 1, flat "
+        "side on y = 0; 'cylinder' radius 1, y in [-0.5, 0.5]; 'propeller' radius 1 about the y axis (see "
+        "shapeParameters); scale sizes it"))
+    shapeParameters: dict = Field(default_factory=dict, description=(
+        "propeller: blades (3), pitch [rad] (0.5), hubRadius (0.2), hubHeight (0.3), bladeWidth (0.35), "
+        "bladeThickness (0.06), in units of the radius"))
     animation: Animation | None = Field(None, description="rankine key: declared motion (makes the body kinematic)")
-    sampling: Literal["auto", "lattice", "poisson"] = Field("auto", description="rankine key: boundary samples on planar facets as a lattice, curved parts Poisson-disk ('auto'), or all one way")
+    sampling: Literal["auto", "lattice", "poisson"] = Field("auto", description=(
+        "rankine key: boundary samples on planar facets as a lattice, curved parts Poisson-disk ('auto'), or all one "
+        "way"))
     translation: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="[m]")
     rotationAxis: Vec3 = Field(default_factory=lambda: [1.0, 0.0, 0.0])
     rotationAngle: float = Field(0.0, description="[rad]")
@@ -282,8 +354,11 @@ class RigidBody(_Block):
     isAnimated: bool = False
     isWall: bool = False
     mapInvert: bool = False
-    samplingSpacing: float | None = Field(None, gt=0, description="boundary sample spacing [m] (rankine key; default r)")
-    boundaryOffset: float | None = Field(None, ge=0, description="samples sit this far behind the surface, into the solid [m] (rankine key; default 1.2 r for walls, 0 for obstacles)")
+    samplingSpacing: float | None = Field(None, gt=0, description=(
+        "boundary sample spacing [m] (rankine key; default r)"))
+    boundaryOffset: float | None = Field(None, ge=0, description=(
+        "samples sit this far behind the surface, into the solid [m] (rankine key; default 1.2 r for walls, 0 for "
+        "obstacles)"))
 
     @model_validator(mode="after")
     def _geom(self):
@@ -302,9 +377,12 @@ class EmitterBlock(_Block):
     """SPlisHSPlasH emitter: layers of width x height particles (spacing 2r) emitted along the local
     x axis of the rotated frame (height along local y, width along local z) every 2r / velocity s."""
     type: Literal[0, 1] = Field(0, description="0 box (width x height), 1 circle (diameter width)")
-    width: float = Field(5, gt=0, description="particles across (circle: the diameter) [-]; fractions are dropped as SPlisHSPlasH does")
+    width: float = Field(5, gt=0, description=(
+        "particles across (circle: the diameter) [-]; fractions are dropped as SPlisHSPlasH does"))
     height: float = Field(5, gt=0, description="particles up (box) [-]")
-    size: list[float] | None = Field(None, min_length=2, max_length=2, description="rankine key: [width, height] of the emitting face in m (circle: [diameter, ignored]); sets width and height to the particles that fit at spacing 2r, so the emitter keeps its size when particleRadius changes")
+    size: list[float] | None = Field(None, min_length=2, max_length=2, description=(
+        "rankine key: [width, height] of the emitting face in m (circle: [diameter, ignored]); sets width and height "
+        "to the particles that fit at spacing 2r, so the emitter keeps its size when particleRadius changes"))
     translation: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="centre of the emitting face [m]")
     rotationAxis: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 1.0])
     rotationAngle: float = Field(0.0, description="[rad]")
@@ -335,7 +413,8 @@ class FluidModel(_Block):
     rotationAngle: float = Field(0.0, description="[rad]")
     scale: Vec3 = Field(default_factory=lambda: [1.0, 1.0, 1.0])
     initialVelocity: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="[m/s]")
-    initialAngularVelocity: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="[rad/s] about the filled volume's centre")
+    initialAngularVelocity: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description=(
+        "[rad/s] about the filled volume's centre"))
     invert: bool = Field(False, description="fill the outside of the mesh within its bounding box")
 
 

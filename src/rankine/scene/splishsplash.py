@@ -8,7 +8,8 @@ the reference, so an id means the same method in both codes.
 
 Each entry is ``id: (SPlisHSPlasH's name, rankine's name or None)``. ``None`` means not
 implemented: the scene's method is then held under SPlisHSPlasH's name, and the loader refuses the
-scene with that name and id (``refusal``), never running another method in its place. A method's parameters sit in a material block named after the method (``BLOCKS``).
+scene with that name and id (``refusal``), never running another method in its place. A method's parameters sit in a
+material block named after the method (``BLOCKS``).
 rankine's own methods that SPlisHSPlasH 2.19 has no id for (the Rankine refinement, XSPH as a
 viscosity) are selected by name only (``NAMES_ONLY``).
 """
@@ -129,6 +130,7 @@ def methods_in_use(scene) -> dict[str, str]:
     out = {key: describe(key, getattr(cfg, key)) for key in CONFIG_KEYS}
     if cfg.boundaryHandlingMethod != "akinci2012":
         out["boundaryHandlingMethod"] = (f"{describe('boundaryHandlingMethod', 'akinci2012')} (the scene asks for "
-                                         f"{describe('boundaryHandlingMethod', cfg.boundaryHandlingMethod)}, not implemented)")
+                                         f"{describe('boundaryHandlingMethod', cfg.boundaryHandlingMethod)}, not "
+                                         f"implemented)")
     out.update({key: describe(key, getattr(mat, key)) for key in MATERIAL_KEYS})
     return out

@@ -1,7 +1,8 @@
 """The one fixed step skeleton. Solvers and models fill its hooks; none rewrites it.
 
   neighbours (whose walks also sum the densities) -> pressure.pre_forces (DFSPH: divergence solve) ->
-  non-pressure stages (gravity first, then the scene's models in order; each writes acceleration or velocity) ->
+  non-pressure stages (sim/stage.py: gravity first, then the scene's models in order; each writes
+  acceleration, velocity or nothing) ->
   time step (CFL) -> predict velocity (v += dt a) -> pressure.solve -> advect (x += dt v) ->
   bodies (animated bodies to their pose at t + dt) -> emit (sinks remove, emitters add) -> time
 

@@ -20,9 +20,11 @@ from ..neighbors.search import NeighborSearch
 from ..particles.container import FieldSpec, ParticleSet
 from . import pipeline
 from .stability import InstabilityError, StabilityMonitor  # noqa: F401  (InstabilityError: public here)
+from .stage import TurbulenceModel, check_stages
 from .timestep import TimeStepper
 
-STATS_COLUMNS = ["step", "time", "dt", "n_fluid", "n_emitted", "n_removed", "n_out_of_domain", "kinetic_energy", "potential_energy", "density_error_avg",
+STATS_COLUMNS = ["step", "time", "dt", "n_fluid", "n_emitted", "n_removed", "n_out_of_domain", "kinetic_energy",
+                 "potential_energy", "density_error_avg",
                  "density_error_max", "pressure_iterations", "divergence_iterations", "divergence_error",
                  "max_speed", "enstrophy", "angular_momentum_x", "angular_momentum_y", "angular_momentum_z",
                  "turbulence_energy", "turbulence_ms", "step_ms"]
@@ -63,6 +65,7 @@ class Simulation:
         for spec in CORE_FIELDS:
             self.fluid.add_field(spec)
         self.solver = solver
+        check_stages(stages)
         self.stages = stages
         for part in [solver, *stages]:
             part.declare(self.fluid)
@@ -125,12 +128,12 @@ class Simulation:
     @property
     def turbulence(self):
         """The turbulence model stage (vorticityMethod), or None."""
-        return next((s for s in self.stages if hasattr(s, "energy")), None)
+        return next((s for s in self.stages if isinstance(s, TurbulenceModel)), None)
 
     @property
     def vorticity_field(self) -> str | None:
         """The fluid field holding this step's SPH curl (a turbulence model's, or the diagnostic's)."""
-        return next((s.vorticity_field for s in self.stages if hasattr(s, "vorticity_field")), None)
+        return next((s.vorticity_field for s in self.stages if s.vorticity_field is not None), None)
 
     def run(self, until: float | None = None, steps: int | None = None, callbacks: Iterable = ()) -> None:
         """Step until simulated time ``until`` [s] or for ``steps`` steps, calling the callbacks'
@@ -168,6 +171,7 @@ class Simulation:
         stored: static samples are rebuilt by build(), animated ones are posed in closed form at t."""
         arrays = {f"fluid.{k}": a for k, a in self.fluid.state().items()}
         meta = {"t": self.t, "dt": self.dt, "step_count": self.step_count, "next_id": self.next_id,
+                "pressure_iterations": int(self.solver.stats.get("pressure_iterations", 0)),
                 "n_fluid": self.fluid.n, "n_boundary": self.boundary.n, "sort_steps": self.neighbors.steps,
                 "sources": self.sources.state() if self.sources is not None else None,
                 "monitor": self.monitor.state() if self.monitor is not None else None}
@@ -194,6 +198,7 @@ class Simulation:
         self.t, self.dt = float(meta["t"]), float(meta["dt"])
         self.step_count, self.next_id = int(meta["step_count"]), int(meta["next_id"])
         self.neighbors.steps = int(meta["sort_steps"])
+        self.solver.stats["pressure_iterations"] = int(meta.get("pressure_iterations", 0))   # cflMethod 2 reads it
         if self.sources is not None and meta["sources"] is not None:
             self.sources.load_state(meta["sources"])
         self.monitor = StabilityMonitor.from_state(self, self.config, meta["monitor"]) if meta["monitor"] else None

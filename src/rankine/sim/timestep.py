@@ -6,6 +6,12 @@ velocities (so a fast body cannot pass through fluid in one step). c is the solv
 DFSPH and IISPH (exactly SPlisHSPlasH's rule), the speed of sound for WCSPH, whose explicit pressure
 must resolve sound (SPlisHSPlasH leaves that to the user; a too-large step explodes). For WCSPH the
 acoustic bound wins over cflMinTimeStepSize. cflMethod 0 keeps timeStepSize.
+
+cflMethod 2 is SPlisHSPlasH's step adapted to the pressure solver's effort ([DF]
+Simulation::updateTimeStepSize): the last step's dt is scaled by 0.9 when the last density (pressure)
+solve took more than 10 iterations and by 1.1 when it took fewer than 5, and the CFL step above caps it.
+So dt starts at timeStepSize and grows by 10 % a step while the solver converges quickly; a scene whose
+solver needs many iterations runs at a smaller step than CFL alone would give it.
 """
 from __future__ import annotations
 
@@ -16,6 +22,9 @@ import quadrants as qd
 from .. import backend
 
 CFL_CONSTANT = 0.4   # [DF] TimeStep.cpp
+# cflMethod 2 ([DF] Simulation::updateTimeStepSize): shrink above, grow below these iteration counts
+ITERATIONS_HIGH, ITERATIONS_LOW = 10, 5
+SHRINK, GROW = 0.9, 1.1
 
 
 @qd.kernel
@@ -55,7 +64,13 @@ class TimeStepper:
         if self.method == 0:
             return sim.dt
         c = sim.solver.sound_speed(sim)
-        return min(self._cfl(c), self.dt_max) if c > 0 else self.dt_max
+        cap = min(self._cfl(c), self.dt_max) if c > 0 else self.dt_max
+        return min(self._adapted(sim), cap) if self.method == 2 else cap
+
+    def _adapted(self, sim) -> float:
+        """cflMethod 2: the last dt scaled by the last density solve's iteration count."""
+        its = sim.solver.stats.get("pressure_iterations", 0)
+        return sim.dt * (SHRINK if its > ITERATIONS_HIGH else GROW if its < ITERATIONS_LOW else 1.0)
 
     def _cfl(self, speed: float) -> float:
         return self.factor * CFL_CONSTANT * self.diameter / speed
@@ -71,7 +86,8 @@ class TimeStepper:
         c = sim.solver.sound_speed(sim)
         speed = max(self.max_speed, sim.bodies.max_speed) + c
         if speed < 1e-12:
-            return self.dt_max
-        cfl = self._cfl(speed)
-        floor = 0.0 if c > 0 else self.dt_min        # sound is never under-resolved
-        return min(max(cfl, floor), self.dt_max)
+            dt = self.dt_max
+        else:
+            floor = 0.0 if c > 0 else self.dt_min    # sound is never under-resolved
+            dt = min(max(self._cfl(speed), floor), self.dt_max)
+        return min(self._adapted(sim), dt) if self.method == 2 else dt

@@ -4,7 +4,8 @@
          turbulent SPH fluids", SCA 2017 (TVCG 2019: "Turbulent micropolar SPH fluids with foam").
 Restated in our notation, with SPlisHSPlasH's parameter names and defaults:
 ``vorticity`` = nu_t (transfer coefficient [m^2/s], 0.01), ``viscosityOmega`` = zeta (angular
-viscosity [-], an XSPH-like smoothing of omega, 0.1), ``inertiaInverse`` = 1/Theta [-] (0.5). Each particle carries an angular velocity omega (persistent, starts at 0, exported as
+viscosity [-], an XSPH-like smoothing of omega, 0.1), ``inertiaInverse`` = 1/Theta [-] (0.5). Each particle carries an
+angular velocity omega (persistent, starts at 0, exported as
 ``angular_velocity``). As the first non-pressure model (after gravity), with fluid neighbours only:
 
   a_i     += nu_t sum_j (m_j/rho_i) (omega_i - omega_j) x gradW_ij                    (nu_t curl omega)
@@ -24,6 +25,7 @@ from ..kernels.cubic_spline import grad_w, w
 from ..neighbors.grid import PairIndex
 from ..particles.container import FieldSpec
 from ..registry import register
+from ..sim.stage import TurbulenceModel
 from .vorticity import AccelerationWork, work_terms
 
 
@@ -67,7 +69,7 @@ def _kernel_integrate(n: qd.i32, dt: qd.f32, alpha: qd.template(), omega: qd.tem
 
 
 @register("turbulence", "micropolar")
-class Micropolar:
+class Micropolar(TurbulenceModel):
     """[BKKW17] as an acceleration-writing non-pressure stage. ``params``: "Bender et al. 2017"."""
 
     name = "micropolar"

@@ -11,7 +11,12 @@ of the step), on the current velocities v and the length dt of the step just sim
   R1  the vorticity the solver lost since the last refinement, from the ideal vorticity of the
       vorticity equation (eq. 2, explicit Euler on the stored omega_prev, ``turbulence/vorticity.py``)
       and the SPH curl of v (eq. 1):
-        "lost" (default):  delta_omega = max(0, |omega_ideal| - |omega_act|) omega_ideal / |omega_ideal|
+        "lost" (default):  delta_omega = fill max(0, |<omega_ideal>| - |<omega_act>|) <omega_ideal> / |<omega_ideal>|
+                           with <.> the kernel average over i and its fluid neighbours (weight
+                           -gradW_ij . x_ij / r^2, the stored gradient factor), so that zero-mean
+                           particle noise cancels before the magnitudes are compared, and fill the
+                           share of a whole support the fluid occupies (1 inside, about 0.85 at a
+                           free surface, 3/4 at a wall, 0.3 for a lone splash particle)
         "signed":          delta_omega = omega_ideal - omega_act  (``deltaOmega``)
       The signed form also takes away every bit of vorticity the flow gained (eq. 2 has no source
       term: walls, splashes and particle noise create vorticity all the time), so it relaxes the curl
@@ -53,8 +58,8 @@ import math
 
 import quadrants as qd
 
-from ..kernels.cubic_spline import w
-from ..neighbors.grid import PairIndex
+from ..kernels.cubic_spline import PI
+from ..neighbors.grid import PairFactor, PairIndex
 from ..particles.container import FieldSpec
 from ..registry import register
 from .vorticity import CUTOFF_BAND, VorticityRestoring, dissipated_vorticity, ideal_and_actual
@@ -64,6 +69,10 @@ vec3 = qd.types.vector(3, qd.f32)
 ALPHA_OSEEN = 1.25643
 GAIN_BOUND = 4.42          # largest per-step gain / (r_c/d)^2 on the lattice (plane wave of wavelength 4d)
 GAIN_TARGET = 1.0          # the limited r_c puts back at most what was lost, in every mode
+# h^2 sum_j V_j K_ij (i included) with R1's averaging weight K = -gradW . x / r^2 and V_j = m_j / rho0, on the
+# lattice of spacing h/2 that the fluid starts on at rest (the continuum integral is 12; tests/turbulence
+# computes it)
+SUPPORT_SUM = 12.646
 
 
 def core_radius(beta: float, nu: float, dt: float) -> float:
@@ -72,7 +81,7 @@ def core_radius(beta: float, nu: float, dt: float) -> float:
 
 
 def stable_core_radius(spacing: float) -> float:
-    """The r_c at which the gain bound 2.24 (r_c/d)^2 reaches GAIN_TARGET."""
+    """The r_c at which the gain bound GAIN_BOUND (r_c/d)^2 reaches GAIN_TARGET."""
     return spacing * math.sqrt(GAIN_TARGET / GAIN_BOUND)
 
 
@@ -110,28 +119,42 @@ def _kernel_energy_lost(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.tem
 
 
 @qd.kernel
-def _kernel_lost(n: qd.i32, x: qd.template(), vol: qd.template(), nbr: PairIndex, off: qd.template(), h: qd.f32,
-                 ideal: qd.template(), act: qd.template(), e_lost: qd.template(), dw: qd.template(),
-                 cap: qd.template()):
-    # R1, "lost": with <a>_i = sum_j V_j W_ij a_j / sum_j V_j W_ij over i and its fluid neighbours,
-    #   dw_i  = max(0, |<omega_ideal>_i| - |<omega_act>_i|) <omega_ideal>_i / |<omega_ideal>_i|
+def _kernel_lost(n: qd.i32, vol: qd.template(), m: qd.template(), nbr: PairIndex, off: qd.template(),
+                 fw: PairFactor, h: qd.f32, rho0: qd.f32, ideal: qd.template(), act: qd.template(),
+                 ledger: qd.template(), e_lost: qd.template(), dw: qd.template(), cap: qd.template()):
+    # R1, "lost": with <a>_i = sum_j V_j K_ij a_j / sum_j V_j K_ij over i and its fluid neighbours,
+    #   dw_i  = fill_i max(0, |<omega_ideal>_i| - |<omega_act>_i|) <omega_ideal>_i / |<omega_ideal>_i|,
+    #   fill_i = min(1, h^2 sum_j (m_j / rho0) K_ij / SUPPORT_SUM), the share of a whole support that fluid
+    #            occupies at rest volume (1 inside, about 0.85 at a free surface, 3/4 next to a wall, 0.3
+    #            for a lone splash particle)
     #   cap_i = max(0, <e_lost>_i), the mechanical energy the neighbourhood lost since the last refinement
+    #           (with ``ledger`` only; 0 otherwise)
+    # The weight K_ij = -fw_ij = -gradW_ij . x_ij / r^2 is the list's stored gradient factor: positive,
+    # falling to 0 at h like W, and read from memory instead of computed from a distance
+    k0 = 96.0 / (PI * h * h * h * h * h)           # K at r = 0 (the limit of -fw, for i itself)
     for i in range(n):
-        xi = x[i]
-        w0 = vol[i] * w(0.0, h)
+        w0 = vol[i] * k0
         si = w0 * ideal[i]
         sa = w0 * act[i]
-        se = w0 * e_lost[i]
+        se = 0.0
+        if qd.static(ledger):
+            se = w0 * e_lost[i]
         norm = w0
+        occupied = m[i] * k0
         for k in range(off[i][0], off[i][1]):
             j = nbr[k]
-            wij = vol[j] * w((xi - x[j]).norm(), h)
+            occupied -= m[j] * fw[k]
+            wij = -vol[j] * fw[k]
             si += wij * ideal[j]
             sa += wij * act[j]
-            se += wij * e_lost[j]
+            if qd.static(ledger):
+                se += wij * e_lost[j]
             norm += wij
         ni = si.norm()
-        dw[i] = (qd.max(ni - sa.norm(), 0.0) / qd.max(ni, 1.0e-30)) * si
+        # the average scaled by the support's fill: R gives back less where the fluid-only curl is least
+        # reliable, at free surfaces, next to walls and above all in sparse splashes
+        fill = qd.min(occupied * h * h / (rho0 * SUPPORT_SUM), 1.0)
+        dw[i] = (fill * qd.max(ni - sa.norm(), 0.0) / (qd.max(ni, 1.0e-30) * norm)) * si
         cap[i] = qd.max(se / norm, 0.0)
 
 
@@ -202,7 +225,8 @@ class RankineRefinement(VorticityRestoring):
     def declare(self, fluid):
         super().declare(fluid)
         fluid.add_field(FieldSpec("mechanical_energy", persistent=True, owner=self.name, unit="J",
-                                  doc="the particle's m |v|^2 / 2 - m g . x after the last refinement (the energy ledger)"))
+                                  doc="the particle's m |v|^2 / 2 - m g . x after the last refinement (the energy "
+                                      "ledger)"))
         for name, dim, unit, doc in (("omega_ideal", 3, "1/s", "R1's ideal vorticity (eq. 2)"),
                                      ("omega_act", 3, "1/s", "R1's SPH curl of v"),
                                      ("energy_lost", 1, "J", "mechanical energy lost since the last refinement"),
@@ -227,8 +251,8 @@ class RankineRefinement(VorticityRestoring):
         ideal_and_actual(sim, dt, nu, self.eq2, "omega_ideal", "omega_act")
         if self.limit_energy:             # energy_cap is read only with the ledger on (it is 0 otherwise)
             _kernel_energy_lost(f.n, f["x"], f["v"], f["m"], self._g(sim), f["mechanical_energy"], f["energy_lost"])
-        _kernel_lost(f.n, f["x"], f["V"], nb.ff.nbr, nb.ff.span, sim.h, f["omega_ideal"], f["omega_act"],
-                     f["energy_lost"], f["delta_omega"], f["energy_cap"])
+        _kernel_lost(f.n, f["V"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.fw, sim.h, sim.rho0, f["omega_ideal"],
+                     f["omega_act"], self.limit_energy, f["energy_lost"], f["delta_omega"], f["energy_cap"])
 
     def induced_velocity(self, sim, rc: float, capped: bool | None = None) -> float:
         """R3 + R4: delta_u from the field delta_omega with core radius rc, added to v (for "lost" at most

@@ -23,6 +23,7 @@ import quadrants as qd
 from ..kernels.cubic_spline import LAPLACIAN_EPS, laplacian_term
 from ..neighbors.grid import PairFactor, PairIndex
 from ..particles.container import FieldSpec
+from ..sim.stage import TurbulenceModel
 
 DIM = 3
 # Sums without a kernel weight (the Rankine and Biot-Savart sums) stop at r < (1 - CUTOFF_BAND) h.
@@ -179,10 +180,11 @@ def enstrophy(sim, w: str) -> float:
     return float(_kernel_enstrophy(f.n, f["m"], f[w])) if f.n else 0.0
 
 
-class VorticityRestoring:
+class VorticityRestoring(TurbulenceModel):
     """The loop the Rankine refinement and the Liu 2021 refinement share, as a velocity-writing stage:
     a particle's omega_prev starts as the curl of its velocity at its first step (the initial fluid at
-    step 0, emitted particles at theirs: the flag ``vorticity_fresh`` is 1 until then); each step R1 gives delta_omega, the
+    step 0, emitted particles at theirs: the flag ``vorticity_fresh`` is 1 until then); each step R1 gives
+    delta_omega, the
     subclass's ``refine(sim, dt)`` turns it into delta_u and adds it to v (returning the kinetic
     energy added), and R5 stores the curl of the refined velocity in omega_prev.
     nu of eq. 2 is ``nu_ideal``, limited by ``ideal_nu(dt)`` to the explicit step's stable value unless

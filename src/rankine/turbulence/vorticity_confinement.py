@@ -24,6 +24,7 @@ from ..kernels.cubic_spline import grad_w
 from ..neighbors.grid import PairIndex
 from ..particles.container import FieldSpec
 from ..registry import register
+from ..sim.stage import TurbulenceModel
 from .vorticity import AccelerationWork, compute_curl, work_terms
 
 
@@ -50,7 +51,7 @@ def _kernel_confinement(n: qd.i32, x: qd.template(), m: qd.template(), rho: qd.t
 
 
 @register("turbulence", "vorticity_confinement")
-class VorticityConfinement:
+class VorticityConfinement(TurbulenceModel):
     """[FSJ01]/[MM13] as an acceleration-writing stage. ``params``: the "Vorticity confinement" block."""
 
     name = "vorticity_confinement"

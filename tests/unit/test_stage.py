@@ -1,0 +1,41 @@
+"""The stage contract (sim/stage.py): every stage the builder makes honours it, and the checks refuse
+what the skeleton could not run."""
+import pytest
+
+import rankine
+from rankine.sim.stage import WRITES, Stage, TurbulenceModel, check_stages
+
+
+@pytest.mark.parametrize("model", ["none", "rankine", "micropolar", "vorticity_confinement", "vorticity_refinement"])
+def test_built_stages_follow_the_contract(model):
+    sim = rankine.build("dam_break", {"Configuration.particleRadius": 0.06, "Materials.0.vorticityMethod": model,
+                                      "Materials.0.viscosityMethod": 1})
+    assert all(isinstance(s, Stage) and s.writes in WRITES for s in sim.stages)
+    if model == "none":
+        assert sim.turbulence is None
+    else:
+        assert [s.name for s in sim.stages][:2] == ["gravity", model]     # the model right after gravity
+        assert isinstance(sim.turbulence, TurbulenceModel) and sim.turbulence.name == model
+        assert sim.vorticity_field is not None
+        sim.step()
+        assert isinstance(sim.turbulence.energy(sim.dt), float)
+
+
+class _Plain(Stage):
+    name, writes = "plain", "acceleration"
+
+
+def test_check_stages_refuses_what_the_skeleton_cannot_run():
+    class NotAStage:
+        name, writes = "x", "acceleration"
+
+    class Bad(Stage):
+        name, writes = "bad", "position"
+
+    with pytest.raises(TypeError, match="is not a Stage"):
+        check_stages([NotAStage()])
+    with pytest.raises(TypeError, match="writes = 'position'"):
+        check_stages([Bad()])
+    with pytest.raises(ValueError, match="two stages are named 'plain'"):
+        check_stages([_Plain(), _Plain()])
+    check_stages([_Plain()])
