@@ -140,10 +140,10 @@ def _kernel_lost(n: qd.i32, vol: qd.template(), m: qd.template(), nbr: PairIndex
         if qd.static(ledger):
             se = w0 * e_lost[i]
         norm = w0
-        occupied = m[i] * k0
+        occupied = k0                   # sum_j K_ij, times m / rho0 below (one mass for all the fluid)
         for k in range(off[i][0], off[i][1]):
             j = nbr[k]
-            occupied -= m[j] * fw[k]
+            occupied -= fw[k]
             wij = -vol[j] * fw[k]
             si += wij * ideal[j]
             sa += wij * act[j]
@@ -153,7 +153,7 @@ def _kernel_lost(n: qd.i32, vol: qd.template(), m: qd.template(), nbr: PairIndex
         ni = si.norm()
         # the average scaled by the support's fill: R gives back less where the fluid-only curl is least
         # reliable, at free surfaces, next to walls and above all in sparse splashes
-        fill = qd.min(occupied * h * h / (rho0 * SUPPORT_SUM), 1.0)
+        fill = qd.min(occupied * m[i] * h * h / (rho0 * SUPPORT_SUM), 1.0)
         dw[i] = (fill * qd.max(ni - sa.norm(), 0.0) / (qd.max(ni, 1.0e-30) * norm)) * si
         cap[i] = qd.max(se / norm, 0.0)
 
