@@ -3,9 +3,9 @@
 Usage:
   python benchmarks/bench_turbulence.py cost   [--radius 0.0063] [--warmup 100] [--steps 60] [--models none,rankine,...]
                                                [--no-splishsplash]
-  python benchmarks/bench_turbulence.py curves [--radius 0.0063] [--until 1.0] [--out
-  benchmarks/results/turbulence_curves] [--models ...]
-                                               [--splishsplash]
+  python benchmarks/bench_turbulence.py kernels [--radius 0.0063] [--warmup 100]
+  python benchmarks/bench_turbulence.py curves [--radius 0.0063] [--until 1.0] [--models ...] [--splishsplash]
+                                               [--out benchmarks/results/turbulence_curves]
 
 Models are named as the material's vorticityMethod, with block entries after '@' joined by '+'
 (rankine@beta=0.2, micropolar@vorticity=0.4), or a preset: rankine_literal (two-sided delta_omega,
@@ -21,6 +21,8 @@ cost: median ms per step (the --steps after --warmup untimed steps) with each mo
 own stage time; for SPlisHSPlasH (pysplishsplash 2.19: vorticityMethod 1 micropolar, 2 vorticity
 confinement, 3 vorticity refinement) the step time with and without the model. The cost of a model
 is (ms with - ms without) / ms without, from the same run of this script.
+
+kernels: the best of 30 calls of each kernel of the Rankine refinement (R1's two loops, R3 + R4, R5).
 
 curves: kinetic energy, enstrophy (sum m |omega|^2, the SPH curl with V_j = m_j / rho_j; the
 baseline computes it with Configuration.computeVorticity) and the energy each model added, at
@@ -78,6 +80,35 @@ for k in range(warmup + steps):
         its.append(st["pressure_iterations"] + st["divergence_iterations"])
 print("RESULT", json.dumps({"n": sim.fluid.n, "ms": statistics.median(ms), "turb_ms": statistics.median(turb),
                             "its": statistics.mean(its)}))
+'''
+
+RANKINE_KERNELS = r'''
+import json, sys, time
+import numpy as np
+import rankine
+from rankine import backend
+from rankine.turbulence import rankine_wang2020 as rw, vorticity as vo
+backend.init("cpu", threads=2)
+sim = rankine.build(sys.argv[1])
+for _ in range(int(sys.argv[2])):
+    sim.step()
+m, f, nb = sim.turbulence, sim.fluid, sim.neighbors
+dt, rc = sim.dt, m.core_radius(sim.dt)
+parts = {
+    "R1 eq. 2 and curl": lambda: vo.ideal_and_actual(sim, dt, m.ideal_nu(dt), True, "omega_ideal", "omega_act"),
+    "R1 kernel average": lambda: rw._kernel_lost(f.n, f["V"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.fw, sim.h,
+                                                 sim.rho0, f["omega_ideal"], f["omega_act"], False,
+                                                 f["energy_lost"], f["delta_omega"], f["energy_cap"]),
+    "R3 + R4": lambda: m.induced_velocity(sim, rc),
+    "R5 curl": lambda: vo.compute_curl(sim, "v", "omega_prev"),
+}
+best = {}
+for name, fn in parts.items():
+    ts = []
+    for _ in range(30):
+        backend.sync(); t0 = time.perf_counter(); fn(); backend.sync(); ts.append((time.perf_counter() - t0) * 1e3)
+    best[name] = min(ts)
+print("RESULT", json.dumps({"n": f.n, "best_ms": best}))
 '''
 
 RANKINE_CURVES = r'''
@@ -197,6 +228,19 @@ def cost(a, tmp, env):
               f"{sms:.1f} | {(sms - sp0) / sp0:+.1%} |")
 
 
+def kernels(a, tmp, env):
+    """Best of 30 calls of each kernel of the Rankine refinement, after --warmup steps."""
+    res = _run(RANKINE_KERNELS, [str(_scene_file(tmp, a.radius, "rankine", False)), str(a.warmup)], env)
+    if "best_ms" not in res:
+        print(f"failed: {res.get('error')}")
+        return
+    print(f"\ndam break r = {a.radius} m, {res['n']} fluid particles, DFSPH, after {a.warmup} steps: best of 30 calls")
+    print("\n| kernel | ms |\n|---|---|")
+    for name, ms in res["best_ms"].items():
+        print(f"| {name} | {ms:.2f} |")
+    print(f"| sum | {sum(res['best_ms'].values()):.2f} |")
+
+
 def curves(a, tmp, env):
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -248,7 +292,7 @@ def curves(a, tmp, env):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("mode", choices=["cost", "curves"])
+    ap.add_argument("mode", choices=["cost", "curves", "kernels"])
     ap.add_argument("--radius", type=float, default=0.0063)
     ap.add_argument("--steps", type=int, default=60, help="cost: timed steps, after the warm-up")
     ap.add_argument("--warmup", type=int, default=100,
@@ -265,7 +309,7 @@ def main():
     tmp = Path(tempfile.mkdtemp(prefix="rk_turb_"))
     shutil.copy(BOX, tmp / "UnitBox.obj")
     env = dict(os.environ, OMP_NUM_THREADS="2")
-    (cost if a.mode == "cost" else curves)(a, tmp, env)
+    {"cost": cost, "curves": curves, "kernels": kernels}[a.mode](a, tmp, env)
     print(f"\nmachine: {os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}, OMP_NUM_THREADS=2 / quadrants 2 threads, "
           f"CPU wake-up latency request {'on' if env.get('RANKINE_KEEP_AWAKE') == '1' else 'off'} (RANKINE_KEEP_AWAKE)")
 
