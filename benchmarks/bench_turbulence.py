@@ -185,8 +185,10 @@ base.run()
 '''
 
 
-def _scene_file(tmp: Path, r: float, model: str, splish: bool) -> Path:
+def _scene_file(tmp: Path, r: float, model: str, splish: bool, speed_limit: float | None = None) -> Path:
     s = scene(r, str(tmp / "UnitBox.obj"), "dfsph")
+    if speed_limit is not None and not splish:
+        s["Configuration"]["speedLimit"] = speed_limit
     mat = s["Materials"][0]
     method, params = model_params(model)
     if splish:
@@ -247,7 +249,7 @@ def curves(a, tmp, env):
     results = {}
     models = a.models.split(",")
     for model in ([] if a.no_rankine else models):
-        res = _run(RANKINE_CURVES, [str(_scene_file(tmp, a.radius, model, False)), str(a.until),
+        res = _run(RANKINE_CURVES, [str(_scene_file(tmp, a.radius, model, False, a.speed_limit)), str(a.until),
                                     str(out / f"{model}.csv")], env)
         results[model] = res.get("rows", [])
         why = f"; stopped: {res['stopped']}" if res.get("stopped") else res.get("error", "")
@@ -301,6 +303,8 @@ def main():
     ap.add_argument("--out", default=str(HERE / "results" / "turbulence_curves"))
     ap.add_argument("--models", default=",".join(MODELS), help="the models to run (cost: none must be among them)")
     ap.add_argument("--no-splishsplash", action="store_true", help="cost: rankine only")
+    ap.add_argument("--speed-limit", type=float, help="curves: Configuration.speedLimit of rankine's runs [m/s] "
+                    "(0: the speed check off; default: the monitor's own)")
     ap.add_argument("--no-rankine", action="store_true", help="curves: SPlisHSPlasH's runs only (with --splishsplash)")
     ap.add_argument("--splishsplash", action="store_true",
                     help="curves: also SPlisHSPlasH 2.19's models on the same scene (its energy added is not known: "

@@ -78,8 +78,8 @@ class ConfigBlock(_Block):
         "rankine key: stop when a particle is faster [m/s]; default 5x the fastest speed the scene drives (free fall "
         "over the domain height, emitters, bodies, initial velocities); 0 = off"))
     densityErrorLimit: float | None = Field(None, gt=0, description=(
-        "rankine key: stop when the average density error exceeds this [% of rho0]; default 20x maxError, at least 1 "
-        "%"))
+        "rankine key: stop when the average density error exceeds this [% of rho0]; default 20x maxError, at "
+        "least 1 %"))
     nonConvergedSteps: int = Field(25, ge=0, description=(
         "rankine key: stop when the density solve hits maxIterations this many steps in a row; 0 = off"))
     enableStateExport: bool = Field(False, description=(
