@@ -43,6 +43,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 from bench_vs_splishsplash import BOX, SPLISH, _run, scene  # noqa: E402
+from plot_results import draw  # noqa: E402
 
 MODELS = ["none", "rankine", "micropolar", "vorticity_confinement", "vorticity_refinement"]
 SPLISH_IDS = {"none": 0, "micropolar": 1, "vorticity_confinement": 2, "vorticity_refinement": 3}
@@ -273,23 +274,7 @@ def curves(a, tmp, env):
         for k, t in enumerate(times):
             vals = [results[m][k][key] if k < len(results[m]) else float("nan") for m in models]
             print(f"| {t:.2f} | " + " | ".join(f"{v:.4g}" for v in vals) + " |")
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        fig, axs = plt.subplots(1, 2, figsize=(11, 4))
-        for m in models:
-            t = [r["time"] for r in results[m]]
-            axs[0].plot(t, [r["kinetic_energy"] for r in results[m]], label=m)
-            axs[1].plot(t, [r["enstrophy"] for r in results[m]], label=m)
-        axs[0].set(xlabel="t [s]", ylabel="kinetic energy [J]")
-        axs[1].set(xlabel="t [s]", ylabel="enstrophy sum m|omega|^2 [kg/s^2]")
-        axs[0].legend()
-        fig.tight_layout()
-        fig.savefig(out / "energy_enstrophy.png", dpi=110)
-        print(f"\nplot: {out / 'energy_enstrophy.png'}")
-    except ImportError:
-        pass
+    print(f"\nplot: {draw(results, out / 'energy_enstrophy.png')}")
 
 
 def main():
@@ -307,8 +292,8 @@ def main():
                     "(0: the speed check off; default: the monitor's own)")
     ap.add_argument("--no-rankine", action="store_true", help="curves: SPlisHSPlasH's runs only (with --splishsplash)")
     ap.add_argument("--splishsplash", action="store_true",
-                    help="curves: also SPlisHSPlasH 2.19's models on the same scene (its energy added is not known: "
-                         "nan)")
+                    help="curves: also SPlisHSPlasH 2.19's models on the same scene "
+                         "(its energy added is not known: nan)")
     a = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="rk_turb_"))
     shutil.copy(BOX, tmp / "UnitBox.obj")

@@ -10,10 +10,9 @@ the solver's block, the only place pysplishsplash 2.19 reads them from; standard
 viscosity 0.01) in their own subprocess with 2 threads. The fluid block is inset from the walls
 (fluid_block: SPlisHSPlasH's layers 3r from its wall samples, where it starts without a pressure kick; rankine
 does either way; in both the block then drops about 1.5 r onto the floor), and the table shows that both did: the
-fastest particle after the first step (g dt = 0.0196 m/s when no pressure acts) and the particles more than 2r outside
-the tank at the end (past both codes' wall
-samples, which lie within 1.2 r of the surface). Both first run --warmup steps
-untimed (0.2 s of the column's collapse), then over the --steps timed steps: ms per step
+fastest particle after the first step (g dt = 0.0196 m/s when no pressure acts) and the particles more than 2r
+outside the tank at the end (past both codes' wall samples, which lie within 1.2 r of the surface). Both first run
+--warmup steps untimed (0.2 s of the column's collapse), then over the --steps timed steps: ms per step
 (median; rankine's is the wall time of the whole Simulation.step call, stats included; with
 --repeat, the median over alternating runs), ratio, the ratio per particle (the two codes fill the
 block with slightly different lattices), iterations per step of the density and of the
@@ -50,8 +49,8 @@ BOX = ROOT / "src" / "rankine" / "scenes" / "models" / "UnitBox.obj"
 SOLVER_IDS = {"dfsph": 4, "iisph": 3, "wcsph": 0}
 
 
-TANK = (1.6, 1.0,
-        0.6)      # the tank's inside [m], from the origin: the wall x = 0 behind the dam, the floor, two z walls
+# the tank's inside [m], from the origin: the wall x = 0 behind the dam, the floor, two z walls
+TANK = (1.6, 1.0, 0.6)
 WALL_GAP_RADII = 3.0        # SPlisHSPlasH's fluid layers this far from its wall samples start at rest
 
 
@@ -281,8 +280,8 @@ def main():
             rows.append((solver, r, rk, sp))
     print("\n| scene | fluid particles (rk / sph) | boundary samples (rk / sph) | solver | rankine ms/step | "
           "SPlisHSPlasH ms/step | ratio | ratio per particle | "
-          "iterations/step density + divergence (rk / sph) | density err % measured (rk / sph) | rankine solver err % "
-          "| RSS MB (rk / sph) | "
+          "iterations/step density + divergence (rk / sph) | density err % measured (rk / sph) | "
+          "rankine solver err % | RSS MB (rk / sph) | "
           "rankine start-up s | maxError % run (rk / sph) | fastest after step 1 m/s (rk / sph) | "
           "through the walls at the end (rk / sph) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
@@ -310,8 +309,8 @@ def main():
     if a.rankine_max_error is not None:
         print(f"\nrankine ran with maxError {a.rankine_max_error} % (SPlisHSPlasH with the scene's {a.max_error} %)")
     if a.rankine_mass_factor is not None:
-        print(f"\nrankine ran with particleMassFactor {a.rankine_mass_factor} (SPlisHSPlasH's fluid blocks: rho0 "
-              f"(2r)^3)")
+        print(f"\nrankine ran with particleMassFactor {a.rankine_mass_factor} "
+              "(SPlisHSPlasH's fluid blocks: rho0 (2r)^3)")
     awake = next((rk.get("keep_awake") for _, _, rk, _ in rows if rk.get("keep_awake")), "?")
     print(f"\nCPU wake-up latency request: rankine {awake}; SPlisHSPlasH "
           f"{'held for its whole run' if a.keep_awake == 'both' else 'none (its OpenMP threads spin between loops)'}")

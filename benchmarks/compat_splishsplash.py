@@ -48,8 +48,8 @@ def main():
     a = ap.parse_args()
     scenes = sorted(Path(a.scenes).glob("*.json"))
     if not scenes:
-        sys.exit(f"no scene files in {a.scenes} (pip install '.[bench]' installs SPlisHSPlasH 2.19's, or give "
-                 f"--scenes)")
+        sys.exit(f"no scene files in {a.scenes} "
+                 "(pip install '.[bench]' installs SPlisHSPlasH 2.19's, or give --scenes)")
     rows = []
     data = str(Path(a.scenes).resolve().parent)          # paths in messages relative to SPlisHSPlasH's data/
     for p in scenes:

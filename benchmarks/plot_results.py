@@ -21,13 +21,12 @@ def _rows(path: Path) -> list[dict]:
         return [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
 
 
-def turbulence(results: Path) -> Path:
+def draw(runs: dict[str, list[dict]], out: Path) -> Path:
+    """Kinetic energy and enstrophy over time of each run (rows with time, kinetic_energy, enstrophy);
+    names starting with splishsplash_ dashed."""
     import matplotlib
     import matplotlib.figure
 
-    runs = {p.stem[len(STEM) + 1:]: _rows(p) for p in sorted(results.glob(f"{STEM}_*.csv"))}
-    if not runs:
-        raise SystemExit(f"no {STEM}_*.csv in {results}: run bench_turbulence.py curves first")
     fig = matplotlib.figure.Figure(figsize=(12, 5.5))
     axs = fig.subplots(1, 2)
     colours = matplotlib.colormaps["tab20"].colors
@@ -40,9 +39,15 @@ def turbulence(results: Path) -> Path:
     axs[1].set(xlabel="t [s]", ylabel="enstrophy sum m |omega|^2 [kg/s^2]")
     fig.legend(*axs[0].get_legend_handles_labels(), loc="lower center", ncol=5, fontsize=8, frameon=False)
     fig.tight_layout(rect=(0, 0.12, 1, 1))
-    out = results / f"{STEM}.png"
     fig.savefig(out, dpi=110)
     return out
+
+
+def turbulence(results: Path) -> Path:
+    runs = {p.stem[len(STEM) + 1:]: _rows(p) for p in sorted(results.glob(f"{STEM}_*.csv"))}
+    if not runs:
+        raise SystemExit(f"no {STEM}_*.csv in {results}: run bench_turbulence.py curves first")
+    return draw(runs, results / f"{STEM}.png")
 
 
 def main():

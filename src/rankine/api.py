@@ -128,13 +128,12 @@ def run_to_directory(scene, out, until=None, steps=None, callbacks=(), overrides
                      preview=True, resume=False, stop=None):
     """Build ``scene`` (anything load_scene takes), run it, write frames, stats, checkpoints and a
     picture into ``out``. Like ``rankine run``, an OUT that holds another scene's run or an unfinished
-    run is refused (OutputExistsError) unless ``force`` (which deletes it). ``resume=True`` continues from OUT's
-    newest checkpoint instead (the frames
-    and stats rows after it are written again, never twice). ``stop``: a checkpoint.StopOnSignal
-    the caller's signal handlers set (the run then stops after a complete step, with a checkpoint,
-    raising RunInterrupted). A file that cannot be written (full disk, removed or read-only
-    directory) raises OutputError naming it, with what to do; nothing half-written is left under a
-    final name and the newest checkpoint stays intact."""
+    run is refused (OutputExistsError) unless ``force`` (which deletes it). ``resume=True`` continues from
+    OUT's newest checkpoint instead (the frames and stats rows after it are written again, never twice).
+    ``stop``: a checkpoint.StopOnSignal the caller's signal handlers set (the run then stops after a
+    complete step, with a checkpoint, raising RunInterrupted). A file that cannot be written (full disk,
+    removed or read-only directory) raises OutputError naming it, with what to do; nothing half-written
+    is left under a final name and the newest checkpoint stays intact."""
     from .scene.load import LoadedScene, load_scene
 
     loaded = scene if isinstance(scene, LoadedScene) else load_scene(scene, overrides)

@@ -8,8 +8,7 @@ V_b = 1 / sum_k W(x_b - x_k) over the boundary samples k (self included) of its 
 with psi_b = rho0 V_b], which corrects for uneven sampling. The static bodies form one group (walls
 built from several pieces meet without double density at their seams); each animated body is a group
 of its own, so its volumes, computed once at rest, stay right wherever it moves. Fluid particles see a sample as a
-particle
-of mass rho0 V_b that mirrors their own pressure (p_b/rho_b^2 = p_i/rho_i^2, counted once) and
+particle of mass rho0 V_b that mirrors their own pressure (p_b/rho_b^2 = p_i/rho_i^2, counted once) and
 moves with the body's velocity v_b. The pair sums live in the solvers' kernels; this module owns
 the samples, their volumes and their search grid.
 """

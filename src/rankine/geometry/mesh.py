@@ -39,8 +39,8 @@ def load_mesh(path: Path, where: str):
 def place(vertices: np.ndarray, translation, scale, axis, angle: float) -> np.ndarray:
     """SPlisHSPlasH's placement: x' = R (S x) + t."""
     R = rotation_matrix(axis, angle)
-    return (np.asarray(vertices) * np.asarray(scale, dtype=np.float64)) @ R.T + np.asarray(translation,
-                                                                                           dtype=np.float64)
+    scaled = np.asarray(vertices) * np.asarray(scale, dtype=np.float64)
+    return scaled @ R.T + np.asarray(translation, dtype=np.float64)
 
 
 def offset_surface(vertices: np.ndarray, faces: np.ndarray, distance: float) -> np.ndarray:

@@ -46,8 +46,8 @@ def parse_vary(items: list[str]) -> dict[str, list[str]]:
     for item in items:
         key, eq, rest = item.partition("=")
         if not eq or not key.strip() or not rest.strip():
-            raise SweepError(f"--vary {item!r}: expected KEY=V1,V2,... e.g. 'Materials.0.Wang et al. "
-                             f"2020.beta=0.2,0.4'")
+            raise SweepError(f"--vary {item!r}: expected KEY=V1,V2,... "
+                             "e.g. 'Materials.0.Wang et al. 2020.beta=0.2,0.4'")
         values = rest.split(";") if ";" in rest else _split_top(rest)
         if key in out:
             raise SweepError(f"--vary {key}: given twice")
@@ -133,8 +133,8 @@ def sweep(scene: str, vary: list[str], dest, sets=(), until=None, steps=None, sc
     for v in table:             # a typo in a key or value fails here, before any run starts
         load_scene(scene, [*sets, *(f"{k}={x}" for k, x in v.values.items())])
     dest.mkdir(parents=True, exist_ok=True)
-    end = (["--until", str(until)] if until is not None else []) + (["--steps",
-                                                                     str(steps)] if steps is not None else [])
+    end = ((["--until", str(until)] if until is not None else [])
+           + (["--steps", str(steps)] if steps is not None else []))
     scene_arg = str(Path(scene).resolve()) if Path(scene).exists() else scene
     cluster = None
     if scheduler:
@@ -160,9 +160,9 @@ def sweep(scene: str, vary: list[str], dest, sets=(), until=None, steps=None, sc
         f"({scheduler or 'local cluster'}) into {dest / 'runs'}")
     results: dict[Path, tuple[int, float, str]] = {}
     try:
-        futures = {client.submit(run_variant, scene_arg, str(v.out), [*sets, *(f"{k}={x}" for k,
-                                                                               x in v.values.items())],
-                                 end, threads, pure=False): v for v in table}
+        futures = {client.submit(run_variant, scene_arg, str(v.out),
+                                 [*sets, *(f"{k}={x}" for k, x in v.values.items())], end, threads,
+                                 pure=False): v for v in table}
         pending = set(futures)
         done_iter = as_completed(futures, with_results=False)
         last_report = time.monotonic()

@@ -79,8 +79,8 @@ class MemoryBudget:
         if self.bytes > self.available:
             raise SceneError(f"{self.loaded.source}: {where}: {count:,.0f} {what} at particleRadius {self.r} m; the "
                              f"scene needs about {self.bytes / 2**30:,.3g} GiB of memory, "
-                             f"{self.available / 2**30:,.3g} GiB "
-                             f"are available; enlarge particleRadius or shrink the scene")
+                             f"{self.available / 2**30:,.3g} GiB are available; enlarge particleRadius or shrink "
+                             "the scene")
 
 
 def _spin(x, v0, w, centre):
@@ -154,9 +154,8 @@ def fluid_particles(loaded: LoadedScene, r: float, budget: MemoryBudget | None =
         s, t = np.asarray(b.scale, float), np.asarray(b.translation, float)
         lo, hi = np.asarray(b.start, float) * s + t, np.asarray(b.end, float) * s + t
         if np.any(hi - lo <= 0):
-            raise SceneError(f"{loaded.source}: FluidBlocks.{i}: the block has no volume (start {b.start}, end "
-                             f"{b.end}, "
-                             f"scale {b.scale})")
+            raise SceneError(f"{loaded.source}: FluidBlocks.{i}: the block has no volume (start {b.start}, "
+                             f"end {b.end}, scale {b.scale})")
         anchor = (0, 0, 0)
         if walls is not None and b.snapToWalls:
             lo, hi, anchor, moved = snap_to_walls(lo, hi, walls, r)

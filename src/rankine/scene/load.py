@@ -291,8 +291,8 @@ def _unsupported(scene: Scene, source: str, warnings: list[str]):
             warnings.append(f"FluidBlocks.{i}.denseMode {b.denseMode} is sampled as the regular lattice (0)")
     for i, rb in enumerate(scene.RigidBodies):
         if rb.isDynamic:
-            raise SceneError(f"{source}: RigidBodies.{i}.isDynamic: dynamic (two-way coupled) rigid bodies are not "
-                             f"supported")
+            raise SceneError(f"{source}: RigidBodies.{i}.isDynamic: dynamic (two-way coupled) rigid "
+                             "bodies are not supported")
         if rb.isAnimated and rb.animation is None:
             warnings.append(f"RigidBodies.{i}.isAnimated: no 'animation' block; SPlisHSPlasH moves such bodies from a "
                             "script, which rankine does not run, so the body stays where it is (add an 'animation')")

@@ -24,10 +24,9 @@ from .stage import TurbulenceModel, check_stages
 from .timestep import TimeStepper
 
 STATS_COLUMNS = ["step", "time", "dt", "n_fluid", "n_emitted", "n_removed", "n_out_of_domain", "kinetic_energy",
-                 "potential_energy", "density_error_avg",
-                 "density_error_max", "pressure_iterations", "divergence_iterations", "divergence_error",
-                 "max_speed", "enstrophy", "angular_momentum_x", "angular_momentum_y", "angular_momentum_z",
-                 "turbulence_energy", "turbulence_ms", "step_ms"]
+                 "potential_energy", "density_error_avg", "density_error_max", "pressure_iterations",
+                 "divergence_iterations", "divergence_error", "max_speed", "enstrophy", "angular_momentum_x",
+                 "angular_momentum_y", "angular_momentum_z", "turbulence_energy", "turbulence_ms", "step_ms"]
 
 
 

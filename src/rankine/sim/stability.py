@@ -92,10 +92,9 @@ class StabilityMonitor:
             speed = np.linalg.norm(sim.velocities(), axis=1)
             self._fail(sim, f"speed {fastest:.4g} m/s is above the limit {limit:.4g} m/s (Configuration.speedLimit; "
                             f"default {SPEED_FACTOR:g}x the fastest speed the scene drives); the usual cause is a "
-                            f"time step too "
-                            "large for the scene: lower Configuration.cflMaxTimeStepSize (or timeStepSize with "
-                            "cflMethod 0), "
-                            "a deep column at rest needs the most (README, Troubleshooting)", int(np.argmax(speed)))
+                            "time step too large for the scene: lower Configuration.cflMaxTimeStepSize (or "
+                            "timeStepSize with cflMethod 0), a deep column at rest needs the most (README, "
+                            "Troubleshooting)", int(np.argmax(speed)))
         err = stats.get("density_error_avg", 0.0)
         if self.density_limit is not None and err > self.density_limit:
             self._fail(sim, f"average density error {err:.4g} % is above the limit {self.density_limit:.4g} % "

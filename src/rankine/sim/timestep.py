@@ -64,13 +64,14 @@ class TimeStepper:
         if self.method == 0:
             return sim.dt
         c = sim.solver.sound_speed(sim)
-        cap = min(self._cfl(c), self.dt_max) if c > 0 else self.dt_max
-        return min(self._adapted(sim), cap) if self.method == 2 else cap
+        return self._adapt(sim, min(self._cfl(c), self.dt_max) if c > 0 else self.dt_max)
 
-    def _adapted(self, sim) -> float:
-        """cflMethod 2: the last dt scaled by the last density solve's iteration count."""
+    def _adapt(self, sim, dt: float) -> float:
+        """cflMethod 2: at most the last dt scaled by the last density solve's iteration count; else dt."""
+        if self.method != 2:
+            return dt
         its = sim.solver.stats.get("pressure_iterations", 0)
-        return sim.dt * (SHRINK if its > ITERATIONS_HIGH else GROW if its < ITERATIONS_LOW else 1.0)
+        return min(dt, sim.dt * (SHRINK if its > ITERATIONS_HIGH else GROW if its < ITERATIONS_LOW else 1.0))
 
     def _cfl(self, speed: float) -> float:
         return self.factor * CFL_CONSTANT * self.diameter / speed
@@ -90,4 +91,4 @@ class TimeStepper:
         else:
             floor = 0.0 if c > 0 else self.dt_min    # sound is never under-resolved
             dt = min(max(self._cfl(speed), floor), self.dt_max)
-        return min(self._adapted(sim), dt) if self.method == 2 else dt
+        return self._adapt(sim, dt)

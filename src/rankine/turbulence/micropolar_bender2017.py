@@ -4,9 +4,9 @@
          turbulent SPH fluids", SCA 2017 (TVCG 2019: "Turbulent micropolar SPH fluids with foam").
 Restated in our notation, with SPlisHSPlasH's parameter names and defaults:
 ``vorticity`` = nu_t (transfer coefficient [m^2/s], 0.01), ``viscosityOmega`` = zeta (angular
-viscosity [-], an XSPH-like smoothing of omega, 0.1), ``inertiaInverse`` = 1/Theta [-] (0.5). Each particle carries an
-angular velocity omega (persistent, starts at 0, exported as
-``angular_velocity``). As the first non-pressure model (after gravity), with fluid neighbours only:
+viscosity [-], an XSPH-like smoothing of omega, 0.1), ``inertiaInverse`` = 1/Theta [-] (0.5). Each
+particle carries an angular velocity omega (persistent, starts at 0, exported as ``angular_velocity``).
+As the first non-pressure model (after gravity), with fluid neighbours only:
 
   a_i     += nu_t sum_j (m_j/rho_i) (omega_i - omega_j) x gradW_ij                    (nu_t curl omega)
   alpha_i  = (1/Theta) nu_t sum_j (m_j/rho_i) (v_i - v_j) x gradW_ij - 2 (1/Theta) nu_t omega_i

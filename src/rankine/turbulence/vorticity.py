@@ -184,8 +184,7 @@ class VorticityRestoring(TurbulenceModel):
     """The loop the Rankine refinement and the Liu 2021 refinement share, as a velocity-writing stage:
     a particle's omega_prev starts as the curl of its velocity at its first step (the initial fluid at
     step 0, emitted particles at theirs: the flag ``vorticity_fresh`` is 1 until then); each step R1 gives
-    delta_omega, the
-    subclass's ``refine(sim, dt)`` turns it into delta_u and adds it to v (returning the kinetic
+    delta_omega, the subclass's ``refine(sim, dt)`` turns it into delta_u and adds it to v (returning the kinetic
     energy added), and R5 stores the curl of the refined velocity in omega_prev.
     nu of eq. 2 is ``nu_ideal``, limited by ``ideal_nu(dt)`` to the explicit step's stable value unless
     ``limit_diffusion`` is false. Subclasses set ``name`` and may override ``declare``."""
