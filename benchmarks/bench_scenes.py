@@ -1,7 +1,7 @@
 """The paper's scenes: particles and wall time per step at a chosen resolution.
 
 Usage:
-  python benchmarks/bench_scenes.py [--scenes tunnel_hemisphere,propeller,stirring]
+  python -m benchmarks scenes [--scenes tunnel_hemisphere,propeller,stirring]
                                     [--radius 0.025] [--steps 300] [--warmup 5] [--threads 2]
 
 Each (scene, radius) runs in its own subprocess (so peak RSS is its own): build, `warmup` steps
@@ -19,6 +19,10 @@ import os
 import subprocess
 import sys
 import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from record import save  # noqa: E402
 
 
 def one(scene: str, radius: float, steps: int, warmup: int, threads: int) -> dict:
@@ -57,15 +61,15 @@ def one(scene: str, radius: float, steps: int, warmup: int, threads: int) -> dic
             "top_stages": top, "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
-def main():
-    ap = argparse.ArgumentParser()
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m benchmarks scenes")
     ap.add_argument("--scenes", default="tunnel_hemisphere,propeller,stirring")
     ap.add_argument("--radius", type=float, default=0.025)
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--warmup", type=int, default=5)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--one", action="store_true", help=argparse.SUPPRESS)
-    a = ap.parse_args()
+    a = ap.parse_args(argv)
     if a.one:
         print("RESULT " + json.dumps(one(a.scenes, a.radius, a.steps, a.warmup, a.threads)))
         return
@@ -75,6 +79,7 @@ def main():
           "mean ms/step | simulated s | wall s per simulated s | iterations/step | density error % | "
           "slowest stages (mean ms) | peak RSS MB |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    results = []
     for scene in a.scenes.split(","):
         out = subprocess.run([sys.executable, __file__, "--one", "--scenes", scene, "--radius", str(a.radius),
                               "--steps", str(a.steps), "--warmup", str(a.warmup), "--threads", str(a.threads)],
@@ -82,15 +87,18 @@ def main():
                              capture_output=True, text=True)
         line = next((ln for ln in out.stdout.splitlines() if ln.startswith("RESULT ")), None)
         if line is None:
+            results.append({"scene": scene, "failed": out.stderr.strip()[-2000:] or out.returncode})
             print(f"| {scene} | failed: "
                   f"{out.stderr.strip().splitlines()[-1] if out.stderr.strip() else out.returncode} |")
             continue
         r = json.loads(line[7:])
+        results.append({"scene": scene, **r})
         stages = ", ".join(f"{k} {v:.1f}" for k, v in r["top_stages"])
         print(f"| {scene} | {r['radius']:g} | {r['n_fluid_start']:,} / {r['n_fluid_end']:,} | {r['n_boundary']:,} | "
               f"{r['build_s']:.1f} | {r['median_ms']:.1f} | {r['mean_ms']:.1f} | {r['sim_time']:.3f} | "
               f"{r['ms_per_sim_s'] / 1e3:.0f} | {r['iterations']:.1f} | {r['density_error']:.3f} | {stages} | "
               f"{r['rss_mb']:.0f} |", flush=True)
+    save("scenes", {k: v for k, v in vars(a).items() if k != "one"}, results)
 
 
 if __name__ == "__main__":

@@ -1,10 +1,10 @@
 """Turbulence models: cost per step, and energy/enstrophy over a dam break, rankine vs SPlisHSPlasH.
 
 Usage:
-  python benchmarks/bench_turbulence.py cost   [--radius 0.0063] [--warmup 100] [--steps 60] [--models none,rankine,...]
+  python -m benchmarks turbulence cost   [--radius 0.0063] [--warmup 100] [--steps 60] [--models none,rankine,...]
                                                [--no-splishsplash]
-  python benchmarks/bench_turbulence.py kernels [--radius 0.0063] [--warmup 100]
-  python benchmarks/bench_turbulence.py curves [--radius 0.0063] [--until 1.0] [--models ...] [--splishsplash]
+  python -m benchmarks turbulence kernels [--radius 0.0063] [--warmup 100]
+  python -m benchmarks turbulence curves [--radius 0.0063] [--until 1.0] [--models ...] [--splishsplash]
                                                [--out benchmarks/results/turbulence_curves]
 
 Models are named as the material's vorticityMethod, with block entries after '@' joined by '+'
@@ -44,6 +44,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 from bench_vs_splishsplash import BOX, SPLISH, _run, scene  # noqa: E402
 from plot_results import draw  # noqa: E402
+from record import save  # noqa: E402
 
 MODELS = ["none", "rankine", "micropolar", "vorticity_confinement", "vorticity_refinement"]
 SPLISH_IDS = {"none": 0, "micropolar": 1, "vorticity_confinement": 2, "vorticity_refinement": 3}
@@ -229,6 +230,7 @@ def cost(a, tmp, env):
         stage = rk.get("turb_ms", nan)
         print(f"| {model} | {ms:.1f} | {(ms - rk0) / rk0:+.1%} | {stage:.1f} ({stage / ms:.1%}) | "
               f"{sms:.1f} | {(sms - sp0) / sp0:+.1%} |")
+    return {model: {"rankine": rk, "splishsplash": sp} for model, (rk, sp) in rows.items()}
 
 
 def kernels(a, tmp, env):
@@ -236,12 +238,13 @@ def kernels(a, tmp, env):
     res = _run(RANKINE_KERNELS, [str(_scene_file(tmp, a.radius, "rankine", False)), str(a.warmup)], env)
     if "best_ms" not in res:
         print(f"failed: {res.get('error')}")
-        return
+        return res
     print(f"\ndam break r = {a.radius} m, {res['n']} fluid particles, DFSPH, after {a.warmup} steps: best of 30 calls")
     print("\n| kernel | ms |\n|---|---|")
     for name, ms in res["best_ms"].items():
         print(f"| {name} | {ms:.2f} |")
     print(f"| sum | {sum(res['best_ms'].values()):.2f} |")
+    return res
 
 
 def curves(a, tmp, env):
@@ -275,10 +278,11 @@ def curves(a, tmp, env):
             vals = [results[m][k][key] if k < len(results[m]) else float("nan") for m in models]
             print(f"| {t:.2f} | " + " | ".join(f"{v:.4g}" for v in vals) + " |")
     print(f"\nplot: {draw(results, out / 'energy_enstrophy.png')}")
+    return results
 
 
-def main():
-    ap = argparse.ArgumentParser()
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m benchmarks turbulence")
     ap.add_argument("mode", choices=["cost", "curves", "kernels"])
     ap.add_argument("--radius", type=float, default=0.0063)
     ap.add_argument("--steps", type=int, default=60, help="cost: timed steps, after the warm-up")
@@ -294,13 +298,15 @@ def main():
     ap.add_argument("--splishsplash", action="store_true",
                     help="curves: also SPlisHSPlasH 2.19's models on the same scene "
                          "(its energy added is not known: nan)")
-    a = ap.parse_args()
+    a = ap.parse_args(argv)
     tmp = Path(tempfile.mkdtemp(prefix="rk_turb_"))
     shutil.copy(BOX, tmp / "UnitBox.obj")
     env = dict(os.environ, OMP_NUM_THREADS="2")
-    {"cost": cost, "curves": curves, "kernels": kernels}[a.mode](a, tmp, env)
+    results = {"cost": cost, "curves": curves, "kernels": kernels}[a.mode](a, tmp, env)
     print(f"\nmachine: {os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}, OMP_NUM_THREADS=2 / quadrants 2 threads, "
           f"CPU wake-up latency request {'on' if env.get('RANKINE_KEEP_AWAKE') == '1' else 'off'} (RANKINE_KEEP_AWAKE)")
+    save(f"turbulence_{a.mode}", {**vars(a), "threads": 2}, results,
+         Path(a.out) / "results.json" if a.mode == "curves" else None)
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """Side-by-side: the same SPlisHSPlasH-format dam break in rankine and in SPlisHSPlasH.
 
-Usage: python benchmarks/bench_vs_splishsplash.py [--radii 0.01,0.0063] [--solvers dfsph,iisph]
+Usage: python -m benchmarks vs-splishsplash [--radii 0.01,0.0063] [--solvers dfsph,iisph]
            [--warmup 100] [--steps 100] [--repeat 1] [--max-error 0.05] [--rankine-max-error E]
            [--rankine-mass-factor F] [--keep-awake rankine|both|none]
 
@@ -43,6 +43,8 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from record import save  # noqa: E402
 BOX = ROOT / "src" / "rankine" / "scenes" / "models" / "UnitBox.obj"
 
 
@@ -228,8 +230,8 @@ def _combine(runs):
     return out
 
 
-def main():
-    ap = argparse.ArgumentParser()
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m benchmarks vs-splishsplash")
     ap.add_argument("--radii", default="0.01,0.0063")
     ap.add_argument("--steps", type=int, default=100, help="timed steps, after the warm-up")
     ap.add_argument("--warmup", type=int, default=100,
@@ -250,7 +252,7 @@ def main():
                     help="which code runs with a 0 us CPU wake-up latency request (backend.py; opt-in in rankine): "
                          "rankine (this benchmark's default, RANKINE_KEEP_AWAKE=1), both (SPlisHSPlasH holds it "
                          "for its whole run too) or none")
-    a = ap.parse_args()
+    a = ap.parse_args(argv)
     tmp = Path(tempfile.mkdtemp(prefix="rk_bench_"))
     shutil.copy(BOX, tmp / "UnitBox.obj")
     env = dict(os.environ, OMP_NUM_THREADS="2")
@@ -317,6 +319,8 @@ def main():
     print(f"\n{a.warmup} warm-up steps, then {a.steps} timed steps; the measured density error is the mean over "
           "every 10th timed step")
     print(f"\nmachine: {os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}, OMP_NUM_THREADS=2 / quadrants 2 threads")
+    save("vs_splishsplash", {**vars(a), "threads": 2},
+         [{"solver": solver, "radius": r, "rankine": rk, "splishsplash": sp} for solver, r, rk, sp in rows])
 
 
 if __name__ == "__main__":

@@ -30,6 +30,6 @@ export RANKINE_KERNEL_CACHE=${RANKINE_KERNEL_CACHE:-/tmp/rankine-kernels}
     tests/scenes/test_paper_scenes.py tests/turbulence/test_beta_zero.py 2>&1 | tail -5
   echo "== full-resolution scenes on CUDA (DFSPH + Rankine)"
   for scene in stirring propeller; do
-    timeout 150 python3 benchmarks/gpu_check.py time "$scene" --steps 30 --warmup 3
+    timeout 150 python3 benchmarks/gpu_check.py time "$scene" --steps 30 --warmup 3 --out "$OUTDIR"
   done
 } 2>&1 | tee "$LOG"

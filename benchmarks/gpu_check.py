@@ -1,7 +1,7 @@
 """The GPU check of benchmarks/gpu.sh (one process per architecture: quadrants takes one per process).
 
-  python benchmarks/gpu_check.py compare --out DIR     CUDA against CPU on a small dam break
-  python benchmarks/gpu_check.py time SCENE --steps N  one paper scene at full resolution on CUDA
+  python -m benchmarks gpu compare --out DIR     CUDA against CPU on a small dam break
+  python -m benchmarks gpu time SCENE --steps N  one paper scene at full resolution on CUDA
 
 ``compare`` runs the same 40 fixed-dt steps (DFSPH + Rankine, r = 0.03 m, 2.5K particles) on each
 architecture in a child process and compares the states by particle id: float32 on both, but the
@@ -21,6 +21,9 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from record import save  # noqa: E402
 
 SMALL = {"Configuration.particleRadius": 0.03, "Configuration.cflMethod": 0, "Configuration.timeStepSize": 0.002,
          "Materials.0.vorticityMethod": "rankine"}
@@ -70,7 +73,7 @@ def cmd_compare(out: Path) -> int:
     return 0 if ok else 1
 
 
-def cmd_time(scene: str, steps: int, warmup: int) -> int:
+def cmd_time(scene: str, steps: int, warmup: int, out: Path | None = None) -> int:
     import rankine
     from rankine import backend
 
@@ -96,19 +99,22 @@ def cmd_time(scene: str, steps: int, warmup: int) -> int:
         return 1
     ms = np.array([r["step_ms"] for r in rows])
     stages = {k[3:]: float(np.median([r[k] for r in rows])) for k in rows[0] if k.startswith("ms_")}
-    print(json.dumps({"scene": scene, "fluid": sim.fluid.n, "boundary": sim.boundary.n, "build_s": round(build_s, 1),
+    result = {"scene": scene, "fluid": sim.fluid.n, "boundary": sim.boundary.n, "build_s": round(build_s, 1),
                       "steps_timed": len(rows), "failed": failed,
                       "steps_per_s": round(len(rows) / wall, 2), "median_ms": round(float(np.median(ms)), 2),
                       "dt_ms": round(1e3 * float(np.median([r["dt"] for r in rows])), 3),
                       "iterations": round(float(np.mean([r["pressure_iterations"] + r["divergence_iterations"]
                                                           for r in rows])), 1),
-                      "gpu_memory_mb": gpu_memory_mb(), "ms_per_stage": {k: round(v, 2) for k, v in stages.items()}}),
-          flush=True)
+                      "gpu_memory_mb": gpu_memory_mb(), "ms_per_stage": {k: round(v, 2) for k, v in stages.items()}}
+    print(json.dumps(result), flush=True)
+    if out is not None:
+        save(f"gpu_{scene}", {"scene": scene, "steps": steps, "warmup": warmup, "arch": "cuda"}, result,
+             out / f"gpu_{scene}.json")
     return 0
 
 
-def main():
-    ap = argparse.ArgumentParser()
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m benchmarks gpu")
     sub = ap.add_subparsers(dest="cmd", required=True)
     c = sub.add_parser("compare")
     c.add_argument("--out", default="gpu_out")
@@ -116,16 +122,17 @@ def main():
     t.add_argument("scene")
     t.add_argument("--steps", type=int, default=30)
     t.add_argument("--warmup", type=int, default=5)
+    t.add_argument("--out", help="also write the result as DIR/gpu_SCENE.json (benchmarks/record.py)")
     ch = sub.add_parser("child")
     ch.add_argument("arch")
     ch.add_argument("path")
-    a = ap.parse_args()
+    a = ap.parse_args(argv)
     if a.cmd == "child":
         child_small(a.arch, Path(a.path))
         return 0
     if a.cmd == "compare":
         return cmd_compare(Path(a.out))
-    return cmd_time(a.scene, a.steps, a.warmup)
+    return cmd_time(a.scene, a.steps, a.warmup, Path(a.out) if a.out else None)
 
 
 if __name__ == "__main__":

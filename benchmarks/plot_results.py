@@ -1,6 +1,6 @@
 """Draw the plots of docs/turbulence.md from the result files in benchmarks/results/ (no simulation).
 
-  python benchmarks/plot_results.py [--results benchmarks/results]
+  python -m benchmarks plot [--results benchmarks/results]
 
 turbulence_dam_break_30k_1s.png: kinetic energy and enstrophy over time of every rankine model run
 on the 30K dam break (turbulence_dam_break_30k_1s_<model>.csv, written by bench_turbulence.py
@@ -46,14 +46,14 @@ def draw(runs: dict[str, list[dict]], out: Path) -> Path:
 def turbulence(results: Path) -> Path:
     runs = {p.stem[len(STEM) + 1:]: _rows(p) for p in sorted(results.glob(f"{STEM}_*.csv"))}
     if not runs:
-        raise SystemExit(f"no {STEM}_*.csv in {results}: run bench_turbulence.py curves first")
+        raise SystemExit(f"no {STEM}_*.csv in {results}: run `python -m benchmarks turbulence curves` first")
     return draw(runs, results / f"{STEM}.png")
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m benchmarks plot", description=__doc__.splitlines()[0])
     ap.add_argument("--results", default=str(HERE / "results"))
-    print(turbulence(Path(ap.parse_args().results)))
+    print(turbulence(Path(ap.parse_args(argv).results)))
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """Soak: a long run of a small scene with frames and checkpoints, watching the process's health.
 
-    python benchmarks/soak.py [--steps 20000] [--out DIR] [--every 500]
+    python -m benchmarks soak [--steps 20000] [--out DIR] [--every 500]
 
 Runs the built-in hydrostatic tank (water at rest, r = 0.02 m by default: 1,200 particles) through ``rankine.api.
 run_to_directory`` for ``--steps`` steps, with frames at the scene's rate and a checkpoint every
@@ -13,16 +13,16 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import os
-import platform
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-RESULTS = Path(__file__).resolve().parent / "results"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from record import RESULTS, save  # noqa: E402
 
 
 def rss_mb() -> float:
@@ -30,13 +30,6 @@ def rss_mb() -> float:
         if line.startswith("VmRSS:"):
             return int(line.split()[1]) / 1024.0
     return float("nan")
-
-
-def cpu_model() -> str:
-    for line in Path("/proc/cpuinfo").read_text().splitlines():
-        if line.startswith("model name"):
-            return line.split(":", 1)[1].strip()
-    return platform.machine()
 
 
 def open_files() -> int:
@@ -58,15 +51,13 @@ class Probe:
                   f"{r['median_step_ms']:8.2f} ms", flush=True)
 
 
-def main():
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python -m benchmarks soak", description=__doc__.splitlines()[0])
     p.add_argument("--steps", type=int, default=20000)
     p.add_argument("--every", type=int, default=500)
     p.add_argument("--radius", type=float, default=0.02)
     p.add_argument("--out", help="run directory (default: a temporary one, removed afterwards)")
-    a = p.parse_args()
-
-    import quadrants
+    a = p.parse_args(argv)
 
     import rankine
     from rankine.api import run_to_directory
@@ -86,17 +77,13 @@ def main():
     end = rows[-1]
     ratios = {k: end[k] / warm[k] for k in ("rss_mb", "open_files", "median_step_ms")}
     info = {"steps": sim.step_count, "particles": sim.fluid.n, "simulated_s": sim.t, "frames": frames,
-            "checkpoints_kept": ckpts, "warm_up": warm, "end": end, "end_over_warm_up": ratios,
-            "machine": {"cpu": cpu_model(), "cores": os.cpu_count(),
-                        "python": platform.python_version(), "rankine": rankine.__version__,
-                        "quadrants": ".".join(map(str, quadrants.__version__))
-                        if isinstance(quadrants.__version__, (tuple, list)) else str(quadrants.__version__)}}
+            "checkpoints_kept": ckpts, "warm_up": warm, "end": end, "end_over_warm_up": ratios}
     RESULTS.mkdir(exist_ok=True)
     with open(RESULTS / "soak.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    (RESULTS / "soak.json").write_text(json.dumps(info, indent=1))
+    save("soak", {**vars(a), "out": None}, info)
     print(f"\n{sim.step_count} steps, {sim.fluid.n} particles, {sim.t:.1f} s simulated, {frames} frames")
     print(f"{'':16s} {'warm-up':>10s} {'end':>10s} {'end/warm-up':>12s}")
     for k, label in (("rss_mb", "RSS [MB]"), ("open_files", "open files"), ("median_step_ms", "step [ms]")):

@@ -1,0 +1,1 @@
+"""rankine's benchmarks: ``python -m benchmarks NAME [options]`` (see __main__.py)."""
