@@ -6,6 +6,7 @@
     python -m benchmarks soak [options]              a long run's memory, open files and step time
     python -m benchmarks compat [options]            which of SPlisHSPlasH's scene files run (docs/compatibility.md)
     python -m benchmarks gpu time SCENE [options]    a scene timed on CUDA (what gpu.sh runs)
+    python -m benchmarks figures FIG --out DIR       the paper's Fig. 2, 3 or 4: runs, grid, curves, movies
     python -m benchmarks plot [options]              the plots, from the result files (no simulation)
 
 Each prints its table and writes its result, with the commit, the date, the CPU model, the cores, the library
@@ -21,7 +22,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 COMMANDS = {"vs-splishsplash": "bench_vs_splishsplash", "turbulence": "bench_turbulence", "scenes": "bench_scenes",
-            "soak": "soak", "compat": "compat_splishsplash", "gpu": "gpu_check", "plot": "plot_results"}
+            "soak": "soak", "compat": "compat_splishsplash", "gpu": "gpu_check", "plot": "plot_results",
+            "figures": "paper_figures"}
 
 
 def main(argv=None) -> int:

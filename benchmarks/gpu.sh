@@ -7,7 +7,8 @@
 #
 # Python packages: an installed rankine, or wheels in .whl/ (pip download them where the network
 # is, see the device README), installed offline into /tmp/site. Output: OUTDIR/gpu_log.txt and one
-# JSON line per timed scene (steps/s, median ms/step, ms per stage, GPU memory).
+# JSON line per timed scene (steps/s, median ms/step, ms per stage, GPU memory). FIGURES=1 also regenerates
+# the paper's three figures at full resolution (python -m benchmarks figures: hours on one GPU).
 set -uo pipefail
 OUTDIR=${1:-${OUT:-benchmarks/gpu_out}}
 mkdir -p "$OUTDIR"
@@ -32,4 +33,10 @@ export RANKINE_KERNEL_CACHE=${RANKINE_KERNEL_CACHE:-/tmp/rankine-kernels}
   for scene in stirring propeller; do
     timeout 150 python3 benchmarks/gpu_check.py time "$scene" --steps 30 --warmup 3 --out "$OUTDIR"
   done
+  if [ "${FIGURES:-0}" = 1 ]; then   # the paper's figures at the scenes' own (the paper's) resolution: hours, not minutes
+    echo "== the paper's figures on CUDA (python -m benchmarks figures, the scenes' own radius)"
+    for fig in fig2 fig3 fig4; do
+      python3 -m benchmarks figures "$fig" --out "$OUTDIR/$fig" --arch cuda --quiet
+    done
+  fi
 } 2>&1 | tee "$LOG"

@@ -36,13 +36,11 @@ MODELS = ["rankine", "micropolar", "vorticity_confinement", "vorticity_refinemen
 # stays under 1.25 times the top of the baseline's three.
 NOISE_SEEDS = (0, 1, 2)
 JITTER = 1e-7          # m
-# Known to fail since fluid blocks start in contact with the floor (anchored lattice): the baseline's
-# residual motion fell from 0.0088-0.0110 J to 0.0052-0.0072 J, while DFSPH with Liu 2021 keeps
-# 0.0082-0.0120 J (rms speed 0.0075 sqrt(g H), inside the still-water limit of 0.01 but 1.5x the
-# baseline's energy): it lifts the particle-scale noise of water at rest. (The Rankine refinement did
-# too, 0.0081-0.0108 J, until its loss was weighted by the support's fill: now 0.0070-0.0090 J.)
-# Strict: the test fails as soon as a change makes it pass.
-KNOWN_NOISE_LIFT = {("dfsph", "vorticity_refinement")}
+# No model lifts it any more. DFSPH with Liu 2021 did (0.0082-0.0120 J against the baseline's 0.0052-0.0072 J)
+# until DFSPH stopped warm-starting particles that the step's starting velocities pull apart (a warm start that
+# pushes separating particles apart again, pressure/dfsph_bender2015.py); the Rankine refinement did until its
+# loss was weighted by the support's fill. A pair listed here is a strict xfail: it fails once it passes.
+KNOWN_NOISE_LIFT: set[tuple[str, str]] = set()
 
 
 @functools.cache

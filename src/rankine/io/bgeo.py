@@ -39,8 +39,13 @@ def write_bgeo(path, points: np.ndarray, attributes: dict[str, np.ndarray]) -> N
 
 
 def read_bgeo(path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """Reader for the layout above (used by the tests to check the documented layout)."""
+    """The points and point attributes of a classic BGEO v5 file, plain or gzip-compressed (the form
+    SPlisHSPlasH ships and partio writes, which holds one particle primitive after the points: it is
+    skipped)."""
     buf = open(path, "rb").read()
+    if buf[:2] == b"\x1f\x8b":
+        import gzip
+        buf = gzip.decompress(buf)
     if buf[:5] != b"BgeoV" or struct.unpack(">i", buf[5:9])[0] != 5:
         raise ValueError(f"{path}: not a classic BGEO v5 file")
     n, nprim, _, _, nattr, _, _, _ = struct.unpack(">8i", buf[9:41])
@@ -52,8 +57,10 @@ def read_bgeo(path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         comps, typ = struct.unpack(">hi", buf[off:off + 6]); off += 6 + 4 * comps
         specs.append((name, comps, typ))
     width = 4 + sum(c for _, c, _ in specs)
+    if len(buf) < off + 4 * n * width:
+        raise ValueError(f"{path}: truncated BGEO file ({n} points announced)")
     rec = np.frombuffer(buf, dtype=">u4", count=n * width, offset=off).reshape(n, width)
-    if buf[off + 4 * n * width:] != b"\x00\xff":
+    if nprim == 0 and buf[off + 4 * n * width:] != b"\x00\xff":
         raise ValueError(f"{path}: bad BGEO trailer")
     pts = rec[:, :3].view(">f4").astype(np.float32)
     out, col = {}, 4

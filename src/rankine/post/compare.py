@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ..io.output import atomic
-from .render import COLORS, FLUID_CMAP, Scene, color_range, draw, parse_camera, plotter
+from .render import COLORS, FLUID_CMAP, Scene, color_range, draw, parse_camera, plotter, save_png
 from .rundir import RunDir, RunDirError, differences
 
 CURVES = [("kinetic_energy", "kinetic energy [J]", None), ("enstrophy", "enstrophy [kg/s^2]", None),
@@ -51,8 +51,10 @@ def _times(runs: list[RunDir], times: list[float] | None, columns: int) -> list[
 
 
 def grid(runs: list[RunDir], labels: list[str], path: Path, times=None, columns: int = 4, color: str = "speed",
-         camera: str | None = None, cell=(480, 320), surface: bool = False, progress=None) -> Path:
-    """The picture grid (rows: runs, columns: times)."""
+         camera: str | None = None, cell=(480, 320), surface: bool = False, progress=None,
+         panels: list[Path] | None = None) -> Path:
+    """The picture grid (rows: runs, columns: times); ``panels``, one path per run and time (row by row),
+    also saves each picture on its own."""
     from matplotlib.figure import Figure         # no pyplot: no backend switch, no global state
 
     ts = _times(runs, times, columns)
@@ -74,6 +76,8 @@ def grid(runs: list[RunDir], labels: list[str], path: Path, times=None, columns:
             images.append(pl.screenshot(return_img=True))
     finally:
         pl.close()
+    for p, image in zip(panels or (), images):
+        save_png(p, image)
     rows, cols = len(runs), len(ts)
     height = 2.3 * rows + 0.9                    # 0.9 in at the bottom for the colour bar
     fig = Figure(figsize=(3.2 * cols, height))
@@ -157,15 +161,19 @@ def summary(runs: list[RunDir], labels: list[str], path: Path) -> Path:
 
 
 def compare(outs, dest, times=None, columns: int = 4, color: str = "speed", camera: str | None = None,
-            surface: bool = False, progress=None) -> dict[str, Path]:
-    """Write DIR/grid.png, DIR/curves.png and DIR/summary.csv for the run directories ``outs``."""
+            surface: bool = False, progress=None, labels: list[str] | None = None,
+            panels: list[Path] | None = None) -> dict[str, Path]:
+    """Write DIR/grid.png, DIR/curves.png and DIR/summary.csv for the run directories ``outs``; the rows
+    are labelled ``labels`` or, by default, by what differs between the runs' scenes."""
     if not outs:
         raise RunDirError("compare needs at least one run directory")
     runs = [RunDir(o) for o in outs]
-    labels = differences(runs)
+    if labels is not None and len(labels) != len(runs):
+        raise RunDirError(f"{len(labels)} labels for {len(runs)} runs")
+    labels = list(labels) if labels is not None else differences(runs)
     dest = Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
     return {"grid": grid(runs, labels, dest / "grid.png", times, columns, color, camera, surface=surface,
-                         progress=progress),
+                         progress=progress, panels=panels),
             "curves": curves(runs, labels, dest / "curves.png"),
             "summary": summary(runs, labels, dest / "summary.csv")}

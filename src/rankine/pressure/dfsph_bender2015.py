@@ -14,10 +14,23 @@ mirror kappa_i, counted once [AIA+12]):
   rho*_i = rho_i + dt D rho_i/Dt;
 with the DFSPH factor alpha_i = 1 / (|sum_j m_j gradW_ij + sum_b rho0 V_b gradW_ib|^2 +
 sum_j |m_j gradW_ij|^2) [BK17 eq. 9, mass form]. Each iteration adds kappa to the step's total,
-which warm-starts the next step at half its value ([DF]; its newer code warm-starts only the
-particles that the solve's starting velocities compress: measured here, that cut the dam break's
-iterations by 10 % but left settled tanks jittering, tests/physics/test_hydrostatic.py, so not
-done). Each iteration measures e from the current velocities, then applies the kappa made from
+which warm-starts the next step at half its value ([DF]), except for the particles that the
+starting velocities expand by more than SEPARATING = 1 % of rho0 within the step (and, in the
+divergence solve, the particles with fewer than 20 neighbours, which get no source there):
+* Without that exception, a particle that the last step stopped against a wall or another particle
+  is pushed away again by half of that pressure, although nothing compresses it any more, and the
+  solve cannot take the push back (it only acts on compression). The wall bounce becomes elastic:
+  in the dam break at dt 2 ms the run-up jet left the wall at 4.6 m/s, and splash particles thrown
+  back from the lid reached 19 m/s (30K particles) and 65 m/s (115K, where the stability monitor
+  stopped the run at 0.53 s). With it: 9.5 m/s at 30K over 0.35-0.75 s, against 11.5 m/s in
+  SPlisHSPlasH 2.19 on the same scene (benchmarks: the vs-splishsplash scene).
+* [DF]'s newer code warm-starts only the particles the starting velocities compress (e > 0). That
+  stops the bounce as well, but resting water sits at e ~ 0, where the rule flips from step to step:
+  a tank at rest at dt 5 ms kept an rms speed of 0.026 sqrt(g H) (tests/physics/test_still_water.py
+  asks for 0.01). The 1 % margin lies far outside the resting water's e (the solve's tolerance,
+  0.05 %) and far inside a separating particle's (tens of percent), so resting water keeps its warm
+  start and is unchanged.
+Each iteration measures e from the current velocities, then applies the kappa made from
 it ([BK15] Algorithms 2 and 3: the loop test follows the update); it stops when the average
 e <= maxError % of rho0 (density solve, at least minIterations) or <= maxErrorV % of rho0
 (divergence solve, e = dt D rho/Dt, at least one iteration), averaged over all fluid particles.
@@ -40,6 +53,7 @@ from .density import apply_pressure, velocity_divergence
 from .solver import PressureSolver
 
 MIN_NEIGHBORS_DIVERGENCE = 20   # [DF] TimeStepDFSPH: particles with fewer neighbours get no divergence source
+SEPARATING = 0.01               # no warm start where the start expands a particle by more than this x rho0
 WARM_START = 0.5                # [DF] warm start with half of the previous step's pressure
 
 
@@ -94,11 +108,25 @@ def _kernel_kappa(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(
 
 
 @qd.kernel
-def _kernel_warm_start(n: qd.i32, total: qd.template(), kappa: qd.template(), factor: qd.f32,
-                       serial: qd.template()):
-    qd.loop_config(serialize=serial)
+def _kernel_warm_start(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), nbr: PairIndex,
+                       off: qd.template(), fw: PairFactor, xb: qd.template(), vb: qd.template(), vol: qd.template(),
+                       nbrb: PairIndex, offb: qd.template(), fwb: PairFactor, rho0: qd.f32, dt: qd.f32,
+                       rho: qd.template(), total: qd.template(), kappa: qd.template(), factor: qd.f32,
+                       divergence: qd.i32, min_nbrs: qd.i32, separating: qd.f32):
+    # kappa = factor x the last step's total, only for the particles the solve would push this step
+    # (the error e of _kernel_kappa, measured at the starting velocities, is positive)
     for i in range(n):
-        kappa[i] = factor * total[i]
+        d = velocity_divergence(i, x, v, m, nbr, off, fw, xb, vb, vol, nbrb, offb, fwb, rho0)
+        e = -separating                           # deficient particles get no divergence pressure
+        if divergence:
+            if off[i][1] - off[i][0] + offb[i][1] - offb[i][0] >= min_nbrs:
+                e = dt * d
+        else:
+            e = rho[i] + dt * d - rho0
+        k = 0.0
+        if e > -separating:
+            k = factor * total[i]
+        kappa[i] = k
         total[i] = 0.0
 
 
@@ -133,7 +161,9 @@ class DFSPH(PressureSolver):
         f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
         n, dt = f.n, sim.dt
         total = f[total_name]
-        _kernel_warm_start(n, total, f["kappa"], WARM_START, backend.serial(n))
+        _kernel_warm_start(n, f["x"], f["v"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.fw, b["x"], b["v"], b["volume"],
+                           nb.fb.nbr, nb.fb.span, nb.fb.fw, sim.rho0, dt, f["rho"], total, f["kappa"], WARM_START,
+                           int(divergence), MIN_NEIGHBORS_DIVERGENCE, SEPARATING * sim.rho0)
         self._apply(sim, total)
         it = 0
         while True:

@@ -11,6 +11,7 @@ from ..geometry import shapes
 from ..geometry.mesh import GeometryError, load_mesh, offset_surface, place
 from ..geometry.sampling import inside_mesh, lattice_box, lattice_in_mesh, sample_surface
 from ..geometry.triangles import close_pairs, is_watertight, merge_vertices
+from ..io.points import is_particle_file
 from .. import pressure  # noqa: F401  (registers the pressure solvers)
 from .load import LoadedScene, SceneError, load_scene
 
@@ -170,8 +171,14 @@ def fluid_particles(loaded: LoadedScene, r: float, budget: MemoryBudget | None =
         vs.append(_spin(x, b.initialVelocity, b.initialAngularVelocity, 0.5 * (lo + hi)))
     for i, fm in enumerate(scene.FluidModels):
         where = f"{loaded.source}: FluidModels.{i}.particleFile"
+        path = loaded.base_dir / fm.particleFile
+        if is_particle_file(path):
+            x, v = _particles_from_file(loaded, i, fm, path, r, budget)
+            xs.append(x)
+            vs.append(v)
+            continue
         try:
-            v, f = load_mesh(loaded.base_dir / fm.particleFile, where)
+            v, f = load_mesh(path, where)
         except GeometryError as exc:
             raise SceneError(str(exc)) from None
         v = place(v, fm.translation, fm.scale, fm.rotationAxis, fm.rotationAngle)
@@ -188,6 +195,48 @@ def fluid_particles(loaded: LoadedScene, r: float, budget: MemoryBudget | None =
     if not xs:
         return np.zeros((0, 3)), np.zeros((0, 3))
     return np.concatenate(xs), np.concatenate(vs)
+
+
+# A particle file whose particles lie closer than this share of 2r (median nearest neighbour) is thinned to
+# the particle radius: one particle per cube of side 2r, at the mean position and velocity of those in it.
+DENSE_FILE = 0.9
+
+
+def _particles_from_file(loaded: LoadedScene, i: int, fm, path, r: float, budget):
+    """The particles of a particle file, placed as SPlisHSPlasH places them (x' = R (S x) + t; a velocity in
+    the file is rotated with them; initialVelocity and initialAngularVelocity are added)."""
+    from ..geometry.sampling import rotation_matrix
+    from ..io.points import PointFileError, read_points
+
+    where = f"{loaded.source}: FluidModels.{i}.particleFile"
+    if fm.invert:
+        raise SceneError(f"{loaded.source}: FluidModels.{i}.invert: {fm.particleFile} is a particle file, which "
+                         "has no inside to invert (invert applies to a closed mesh)")
+    try:
+        x, v = read_points(path)
+    except PointFileError as exc:
+        raise SceneError(f"{where}: {exc}") from None
+    budget.add(len(x), f"FluidModels.{i}")
+    x = place(x, fm.translation, fm.scale, fm.rotationAxis, fm.rotationAngle)
+    R = rotation_matrix(fm.rotationAxis, fm.rotationAngle)
+    v = (v @ R.T) if v is not None else np.zeros_like(x)
+    if len(x) > 1:
+        from scipy.spatial import cKDTree
+        gap = float(np.median(cKDTree(x).query(x, 2)[0][:, 1]))
+        if gap < DENSE_FILE * 2 * r:
+            n0 = len(x)
+            # cube faces half a gap before the first particle: on a regular file they fall between particles
+            cell = np.floor((x - x.min(axis=0) + 0.5 * gap) / (2 * r)).astype(np.int64)
+            _, inv, count = np.unique(cell, axis=0, return_inverse=True, return_counts=True)
+            inv = inv.reshape(-1)
+            x = np.stack([np.bincount(inv, x[:, k]) for k in range(3)], 1) / count[:, None]
+            v = np.stack([np.bincount(inv, v[:, k]) for k in range(3)], 1) / count[:, None]
+            loaded.warnings.append(f"FluidModels.{i}: the particles of {fm.particleFile} lie {gap:.4g} m apart "
+                                   f"(median nearest neighbour, after scale), closer than 2 particleRadius = "
+                                   f"{2 * r:.4g} m; thinned from {n0:,} to {len(x):,} particles (one per cube "
+                                   f"of side 2r) so that the fluid starts at about its rest density")
+    v = v + _spin(x, fm.initialVelocity, fm.initialAngularVelocity, x.mean(axis=0))
+    return x, v
 
 
 def _watertight(v, f) -> bool:

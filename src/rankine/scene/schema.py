@@ -405,9 +405,12 @@ class SinkBlock(_Block):
 
 
 class FluidModel(_Block):
-    """SPlisHSPlasH fluid model: the inside of a closed mesh filled with the fluid lattice (spacing 2r)."""
+    """SPlisHSPlasH fluid model: the particles of a particle file, or the inside of a closed mesh filled with the
+    fluid lattice (spacing 2r)."""
     id: str = "Fluid"
-    particleFile: str = Field(description="closed OBJ/PLY/STL mesh, relative to the scene file")
+    particleFile: str = Field(description=(
+        "relative to the scene file: a particle file (BGEO, plain or gzip-compressed; a PLY point cloud; legacy "
+        "VTK), its points the particles, or a closed OBJ/PLY/STL mesh whose inside is filled"))
     translation: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="[m]")
     rotationAxis: Vec3 = Field(default_factory=lambda: [1.0, 0.0, 0.0])
     rotationAngle: float = Field(0.0, description="[rad]")
