@@ -11,7 +11,8 @@ fig4  Fig. 4: stirring (1.48M at its own radius): DFSPH, Rankine beta 0.6, micro
 
 Each run goes to DIR/runs/NAME (a normal run directory: frames, stats.csv, checkpoints). The command is
 resumable: a finished run is kept, an unfinished one continues from its newest checkpoint, so running the
-same command again after an interruption finishes the job. Then, in DIR:
+same command again after an interruption finishes the job; a run made with other settings (its scene, with
+the overrides, or its end time differs) is run again from the start. Then, in DIR:
   grid.png         rows = runs, columns = --times, the reconstructed free surface (splashsurf) coloured by
                    speed, one camera and one colour range for every panel, the rows labelled by method and
                    parameter, a colour bar (rankine compare)
@@ -41,7 +42,8 @@ from record import run_info  # noqa: E402
 
 RANKINE = "Materials.0.Wang et al. 2020.beta"
 MICROPOLAR = "Materials.0.Bender et al. 2017.vorticity"
-NONE = {"Materials.0.vorticityMethod": "none"}
+# the base solver computes the SPH curl only for its enstrophy column (the models compute it anyway)
+NONE = {"Materials.0.vorticityMethod": "none", "Configuration.computeVorticity": True}
 
 
 def _rankine(beta):
@@ -108,11 +110,11 @@ class _Bar:
             self.bar.close()
 
 
-def _status(out: Path) -> str | None:
+def _run_json(out: Path) -> dict:
     try:
-        return json.loads((out / "run.json").read_text()).get("status")
+        return json.loads((out / "run.json").read_text())
     except (OSError, ValueError):
-        return None
+        return {}
 
 
 def run_one(scene: str, out: Path, overrides: dict, until: float, name: str, quiet: bool) -> dict:
@@ -121,13 +123,14 @@ def run_one(scene: str, out: Path, overrides: dict, until: float, name: str, qui
     from rankine.api import run_to_directory
     from rankine.io import checkpoint
 
-    status = _status(out)
+    loaded = rankine.load_scene(scene, overrides)
+    info = _run_json(out)
+    same = info.get("scene_hash") == checkpoint.scene_hash(loaded.scene) and info.get("until") == until
     t0 = time.perf_counter()
-    if status == "finished":
+    if same and info.get("status") == "finished":
         how = "kept"
-    else:
-        resume = status is not None and checkpoint.newest(out) is not None
-        loaded = rankine.load_scene(scene, overrides)
+    else:                           # a run of another scene (the figure's settings changed) starts afresh
+        resume = same and checkpoint.newest(out) is not None
         run_to_directory(loaded, out, until=until, callbacks=[_Bar(name, until, quiet)], force=not resume,
                          resume=resume, preview=False)
         how = "resumed" if resume else "run"

@@ -121,6 +121,6 @@ def test_c2_c5_dam_break_energy_and_particle_scale_vorticity():
     ens = {b: _mean_enstrophy(r) for b, r in runs.items()}
     print(f"signed: mean enstrophy {_mean_enstrophy(signed):.0f}")
     # more particle-scale vorticity than the base solver, growing with beta (measured, mean enstrophy after
-    # 0.25 s: 5,219 / 5,893 / 6,090 at beta 0 / 0.6 / 1; 5,396 and 5,438 at 0.2 and 0.4)
+    # 0.25 s: 5,258 / 5,775 / 6,208 at beta 0 / 0.6 / 1; 5,303 and 5,332 at 0.2 and 0.4)
     assert ens[0.0] < ens[0.6] < ens[1.0]
     assert _mean_enstrophy(signed) < 0.9 * ens[0.0]
