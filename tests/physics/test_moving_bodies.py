@@ -40,3 +40,41 @@ def test_spinning_paddle_spins_the_fluid_up(omega):
     assert s * v_phi[ring].mean() > 0.05
     v_mesh, f_mesh = sim.bodies.posed_meshes(sim.t)[1]
     assert inside_mesh(x, v_mesh, f_mesh).min() > 0
+
+
+def _bodies_csv(path):
+    import csv
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    return rows
+
+
+def test_bodies_csv_holds_every_body_s_pose_and_velocity_per_frame_and_survives_a_resume(tmp_path):
+    from rankine.api import resume, run_to_directory
+    scene = paddle_tank(3.0)
+    scene["Configuration"].update(dataExportFPS=50, checkpointInterval=0.05)
+    scene["RigidBodies"][1]["translation"] = [0.05, 0.15, 0.0]       # the reference point off the spin axis
+    scene["RigidBodies"][1]["animation"]["center"] = [0.0, 0.15, 0.0]
+    run_to_directory(scene, tmp_path / "a", until=0.1, preview=False)
+    rows = _bodies_csv(tmp_path / "a" / "bodies.csv")
+    assert list(rows[0]) == ["time", "body", "x", "y", "z", "qw", "qx", "qy", "qz", "vx", "vy", "vz", "wx", "wy",
+                             "wz"]
+    frames = sorted({r["time"] for r in rows})
+    assert len(frames) == 6 and len(rows) == 2 * len(frames)         # frames 0 .. 5 at 50 fps, both bodies
+    for r in rows:
+        t = float(r["time"])
+        x, q = np.array([float(r[k]) for k in "xyz"]), np.array([float(r[k]) for k in ("qw", "qx", "qy", "qz")])
+        v, w = np.array([float(r[k]) for k in ("vx", "vy", "vz")]), np.array([float(r[k]) for k in ("wx", "wy", "wz")])
+        if r["body"] == "0":                                         # the tank: static, as placed
+            np.testing.assert_allclose(x, [0, 0.25, 0], atol=1e-9)
+            np.testing.assert_allclose(q, [1, 0, 0, 0], atol=1e-9)
+            assert not v.any() and not w.any()
+            continue
+        phi = 3.0 * t                                                # about +y through (0, 0.15, 0)
+        np.testing.assert_allclose(q, [np.cos(phi / 2), 0, np.sin(phi / 2), 0], atol=1e-6)
+        np.testing.assert_allclose(x, [0.05 * np.cos(phi), 0.15, -0.05 * np.sin(phi)], atol=1e-6)
+        np.testing.assert_allclose(w, [0, 3.0, 0], atol=1e-9)
+        np.testing.assert_allclose(v, np.cross(w, x - [0, 0.15, 0]), atol=1e-6)
+    run_to_directory(scene, tmp_path / "b", until=0.07, preview=False)
+    resume(tmp_path / "b", until=0.1, preview=False)
+    assert (tmp_path / "b" / "bodies.csv").read_text() == (tmp_path / "a" / "bodies.csv").read_text()

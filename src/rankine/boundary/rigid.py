@@ -47,6 +47,26 @@ class Pose:
         return self.u + np.cross(self.w, np.asarray(x) - self.c)
 
 
+def quaternion(R: np.ndarray) -> np.ndarray:
+    """The unit quaternion (w, x, y, z), w >= 0, of a rotation matrix (Shepperd's method)."""
+    R = np.asarray(R, float)
+    tr = np.trace(R)
+    k = int(np.argmax([tr, R[0, 0], R[1, 1], R[2, 2]]))
+    if k == 0:
+        s = 2.0 * np.sqrt(1.0 + tr)
+        q = [0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s]
+    else:
+        i, j, m = [(0, 1, 2), (1, 2, 0), (2, 0, 1)][k - 1]
+        s = 2.0 * np.sqrt(1.0 + R[i, i] - R[j, j] - R[m, m])
+        q = [0.0] * 4
+        q[0] = (R[m, j] - R[j, m]) / s
+        q[1 + i] = 0.25 * s
+        q[1 + j] = (R[j, i] + R[i, j]) / s
+        q[1 + m] = (R[m, i] + R[i, m]) / s
+    q = np.asarray(q) / np.linalg.norm(q)
+    return q if q[0] >= 0 else -q
+
+
 def _unit(a) -> np.ndarray:
     a = np.asarray(a, dtype=np.float64)
     return a / np.linalg.norm(a)
@@ -165,11 +185,13 @@ def _kernel_max_speed(n: qd.i32, v: qd.template()) -> qd.f32:
 class KinematicBodies:
     """The animated bodies of a scene: their sample ranges in the boundary set, motions and meshes."""
 
-    def __init__(self, boundary, bodies: list[tuple[int, int, int, Motion]], meshes):
-        """bodies: (body index, first sample, sample count, motion)."""
+    def __init__(self, boundary, bodies: list[tuple[int, int, int, Motion]], meshes, placements=None):
+        """bodies: (body index, first sample, sample count, motion); placements: every RigidBodies entry's
+        reference point (its translation) and placed orientation (a rotation matrix), for body_states."""
         self.boundary = boundary
         self.bodies = bodies
         self.meshes = meshes
+        self.placements = list(placements or [])
         self.max_speed = 0.0
         if bodies:
             b = boundary.set
@@ -189,6 +211,20 @@ class KinematicBodies:
                          vec3(*p.w), b["x"], b["v"])
         self.boundary.grid.build(self.boundary.n, b["x"])
         self.max_speed = float(_kernel_max_speed(self.boundary.n, b["v"]))
+
+    def body_states(self, time: float) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+        """For every body of the scene (RigidBodies order): its reference point [m], orientation as a unit
+        quaternion (w, x, y, z), the velocity of its reference point [m/s] and its angular velocity
+        [rad/s] at ``time``; static bodies as placed, at rest."""
+        out = [(np.asarray(c, float), quaternion(R), np.zeros(3), np.zeros(3)) for c, R in self.placements]
+        for i, _, _, motion in self.bodies:
+            if i >= len(out):
+                continue
+            c0, R0 = self.placements[i]
+            p = motion.pose(time)
+            x = p.apply(np.asarray(c0, float))
+            out[i] = (x, quaternion(p.R @ R0), p.velocity(x), np.asarray(p.w, float))
+        return out
 
     def posed_meshes(self, time: float):
         """Every body's triangles at ``time`` (static bodies as built)."""

@@ -5,6 +5,9 @@ OUT/stats.csv                  one row per step (columns: Simulation.stats_colum
 OUT/frames/particles_NNNNN.vtu frame k = the state at the first step end with t >= k / dataExportFPS
                                (frame 0 = the initial state); .bgeo / .ply beside it when enabled
 OUT/frames/bodies_NNNNN.vtu    the body meshes posed at frame k's time (only with animated bodies)
+OUT/bodies.csv                 per frame, every rigid body's pose and velocity: time, body (its index in
+                               RigidBodies), x, y, z (its translation point, moved) [m], qw, qx, qy, qz
+                               (orientation), vx, vy, vz [m/s], wx, wy, wz [rad/s]
 OUT/frames/particles.pvd       ParaView collection of the frames with their simulated times
                                (bodies.pvd likewise)
 OUT/boundary.vtu               the wall/obstacle meshes as placed (triangles)
@@ -78,6 +81,16 @@ def remove_partial(out: Path) -> None:
         p.unlink(missing_ok=True)
 
 
+BODY_HEADER = "time,body,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz"
+
+
+def _read_lines(path: Path) -> list[str]:
+    try:
+        return path.read_text().splitlines()
+    except FileNotFoundError:
+        return []
+
+
 def frame_index(path: Path) -> int | None:
     """k of frames/particles_k.* or frames/bodies_k.vtu, else None."""
     stem = Path(path).name.split(".")[0]
@@ -130,6 +143,7 @@ class FrameWriter:
         self.resumed_frame = next_frame       # a resumed run's counter, from its checkpoint
         self.next_frame = 0
         self.written: list[Path] = []
+        self.body_lines: list[str] = []
         self.index: dict[str, list[tuple[float, str]]] = {"particles": [], "bodies": []}
 
     def _record(self, kind: str, t: float, name: str):
@@ -160,7 +174,19 @@ class FrameWriter:
             with atomic(self.dir / f"bodies_{k:05d}.vtu") as tmp:
                 write_meshes_vtu(tmp, sim.bodies.posed_meshes(sim.t))
             self._record("bodies", sim.t, f"bodies_{k:05d}.vtu")
+        if sim.bodies.placements:
+            self._body_rows(sim)
         self.next_frame += 1
+
+    def _body_rows(self, sim):
+        """Append this frame's rows to OUT/bodies.csv (rewritten whole, atomically: a few rows per frame)."""
+        path = self.dir.parent / "bodies.csv"
+        rows = []
+        for i, (x, q, v, w) in enumerate(sim.bodies.body_states(sim.t)):
+            rows.append(",".join([repr(float(sim.t)), str(i)] + [f"{float(c):.9g}" for c in (*x, *q, *v, *w)]))
+        self.body_lines += rows
+        with atomic(path) as tmp:
+            Path(tmp).write_text(BODY_HEADER + "\n" + "".join(line + "\n" for line in self.body_lines))
 
     def on_start(self, sim):
         if self.resumed_frame is not None:
@@ -168,6 +194,9 @@ class FrameWriter:
             for kind in self.index:
                 self.index[kind] = [(t, name) for t, name in read_pvd(self.dir / f"{kind}.pvd")
                                     if (frame_index(name) or 0) < self.next_frame]
+            # the body rows of the frames before the checkpoint (its time, exact: rows carry repr(t))
+            self.body_lines = [ln for ln in _read_lines(self.dir.parent / "bodies.csv")[1:]
+                               if ln and float(ln.split(",", 1)[0]) <= sim.t]
         elif sim.step_count == 0 and self.next_frame == 0:
             sim.refresh_density()
             self._write(sim)

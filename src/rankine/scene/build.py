@@ -330,7 +330,10 @@ def bodies_and_sources(loaded: LoadedScene, boundary, body_of, meshes, domain, c
         except MotionError as exc:
             raise SceneError(f"{loaded.source}: {exc}") from None
         moving.append((i, int(idx[0]), len(idx), motion))
-    bodies = KinematicBodies(boundary, moving, meshes)
+    from ..geometry.sampling import rotation_matrix
+    placements = [(np.asarray(rb.translation, float), rotation_matrix(rb.rotationAxis, rb.rotationAngle))
+                  for rb in scene.RigidBodies]
+    bodies = KinematicBodies(boundary, moving, meshes, placements)
     bodies.move(0.0)
     h = 4.0 * cfg.particleRadius
     emitters = []
