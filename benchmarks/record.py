@@ -65,11 +65,24 @@ def run_info() -> dict:
             "software": {"commit": commit(), **versions()}}
 
 
+def portable(value):
+    """A setting as it can be recorded: an absolute path inside the repository made relative to it, one outside
+    reduced to its last component (a result file names no machine's directories)."""
+    if isinstance(value, str) and value.startswith("/"):
+        p = Path(value)
+        try:
+            return str(p.resolve().relative_to(HERE.parent))
+        except ValueError:
+            return f"<outside the repository>/{p.name}"
+    return value
+
+
 def save(name: str, settings: dict, results, out: Path | str | None = None) -> Path:
     """Write the result file of one benchmark run (atomically) and return its path."""
     path = Path(out) if out is not None else RESULTS / f"{name}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
-    doc = {"benchmark": name, "settings": settings, **run_info(), "results": results}
+    doc = {"benchmark": name, "settings": {k: portable(v) for k, v in settings.items()}, **run_info(),
+           "results": results}
     tmp = path.with_name(path.name + ".part")
     tmp.write_text(json.dumps(doc, indent=1, default=float) + "\n")
     os.replace(tmp, path)

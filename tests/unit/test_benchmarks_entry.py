@@ -36,9 +36,12 @@ def test_every_benchmark_answers_help_under_its_entry_point_name(name):
 
 
 def test_result_file_carries_machine_software_and_settings(tmp_path):
-    path = record.save("example", {"radius": 0.01, "steps": 3}, {"ms": 1.5}, tmp_path / "example.json")
+    settings = {"radius": 0.01, "steps": 3, "inside": str(ROOT / "docs" / "x.md"), "outside": "/elsewhere/run/y.csv"}
+    path = record.save("example", settings, {"ms": 1.5}, tmp_path / "example.json")
     doc = record.load(path)
-    assert doc["benchmark"] == "example" and doc["settings"] == {"radius": 0.01, "steps": 3}
+    assert doc["benchmark"] == "example"
+    assert doc["settings"] == {"radius": 0.01, "steps": 3, "inside": "docs/x.md",      # no machine's directories
+                               "outside": "<outside the repository>/y.csv"}
     assert doc["results"] == {"ms": 1.5}
     m, s = doc["machine"], doc["software"]
     assert m["cores_usable"] >= 1 and m["cores_total"] >= m["cores_usable"]
