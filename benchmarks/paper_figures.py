@@ -69,6 +69,7 @@ class Figure:
     runs: dict[str, dict]             # name -> scene overrides
     times: tuple[float, ...]          # the grid's columns [s]
     camera: str | None = None
+    opacity: float = 1.0              # of the water's surface in the pictures (< 1: the obstacle shows through)
     extra: dict = field(default_factory=dict)   # overrides for every run
 
 
@@ -76,7 +77,7 @@ FIGURES = {
     "fig2": Figure("tunnel_hemisphere",
                    {"dfsph": NONE, "rankine_beta_0.2": _rankine(0.2), "rankine_beta_0.4": _rankine(0.4),
                     "micropolar_nu_t_0.2": _micropolar(0.2), "micropolar_nu_t_0.4": _micropolar(0.4)},
-                   (2.5, 5.0, 7.5, 10.0)),
+                   (2.5, 5.0, 7.5, 10.0), opacity=0.55),
     "fig3": Figure("propeller", {"dfsph": NONE, "rankine_beta_0.6": _rankine(0.6),
                                  "micropolar_nu_t_0.2": _micropolar(0.2)}, (3.0, 4.5, 6.0, 8.0)),
     "fig4": Figure("stirring", {"dfsph": NONE, "rankine_beta_0.6": _rankine(0.6),
@@ -173,7 +174,7 @@ def make(fig_name: str, out: Path, radius: float | None = None, until: float | N
     record["labels"] = {n: label(n) for n in names}
     record["panels"] = [str(p.relative_to(out)) for p in panels]
     paths = compare(outs, out, times=times, columns=len(times), color="speed", camera=fig.camera, surface=True,
-                    progress=bar, labels=[label(n) for n in names], panels=panels)
+                    progress=bar, labels=[label(n) for n in names], panels=panels, opacity=fig.opacity)
     (out / "stats").mkdir(exist_ok=True)
     for n, o in zip(names, outs):
         shutil.copyfile(o / "stats.csv", out / "stats" / f"{n}.csv")
@@ -183,7 +184,7 @@ def make(fig_name: str, out: Path, radius: float | None = None, until: float | N
             every = _every(o, fps)
             _, mp4 = render_run(o, surface=True, color="speed", camera=fig.camera, size=(640, 360),
                                 frames=f"::{every}", outdir=o / "movie", progress=None if quiet else
-                                _progress(f"movie {n}"), clim=None)
+                                _progress(f"movie {n}"), clim=None, opacity=fig.opacity)
             if mp4 is not None:
                 shutil.copyfile(mp4, out / "movies" / f"{n}.mp4")
                 paths[f"movie_{n}"] = out / "movies" / f"{n}.mp4"

@@ -52,7 +52,7 @@ def _times(runs: list[RunDir], times: list[float] | None, columns: int) -> list[
 
 def grid(runs: list[RunDir], labels: list[str], path: Path, times=None, columns: int = 4, color: str = "speed",
          camera: str | None = None, cell=(480, 320), surface: bool = False, progress=None,
-         panels: list[Path] | None = None) -> Path:
+         panels: list[Path] | None = None, opacity: float = 1.0) -> Path:
     """The picture grid (rows: runs, columns: times); ``panels``, one path per run and time (row by row),
     also saves each picture on its own."""
     from matplotlib.figure import Figure         # no pyplot: no backend switch, no global state
@@ -72,7 +72,7 @@ def grid(runs: list[RunDir], labels: list[str], path: Path, times=None, columns:
     try:
         todo = [(r, fr) for r, row in zip(runs, picks) for fr in row]
         for r, fr in (progress(todo) if progress else todo):
-            draw(pl, pv, Scene(r, fr, color, surface, (lo, hi), cam, annotate=False), cell)
+            draw(pl, pv, Scene(r, fr, color, surface, (lo, hi), cam, annotate=False, opacity=opacity), cell)
             images.append(pl.screenshot(return_img=True))
     finally:
         pl.close()
@@ -162,7 +162,7 @@ def summary(runs: list[RunDir], labels: list[str], path: Path) -> Path:
 
 def compare(outs, dest, times=None, columns: int = 4, color: str = "speed", camera: str | None = None,
             surface: bool = False, progress=None, labels: list[str] | None = None,
-            panels: list[Path] | None = None) -> dict[str, Path]:
+            panels: list[Path] | None = None, opacity: float = 1.0) -> dict[str, Path]:
     """Write DIR/grid.png, DIR/curves.png and DIR/summary.csv for the run directories ``outs``; the rows
     are labelled ``labels`` or, by default, by what differs between the runs' scenes."""
     if not outs:
@@ -174,6 +174,6 @@ def compare(outs, dest, times=None, columns: int = 4, color: str = "speed", came
     dest = Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
     return {"grid": grid(runs, labels, dest / "grid.png", times, columns, color, camera, surface=surface,
-                         progress=progress, panels=panels),
+                         progress=progress, panels=panels, opacity=opacity),
             "curves": curves(runs, labels, dest / "curves.png"),
             "summary": summary(runs, labels, dest / "summary.csv")}

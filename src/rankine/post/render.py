@@ -127,6 +127,7 @@ class Scene:
     camera: Camera | None = None
     title: str = ""
     annotate: bool = True          # colour bar and time stamp (a comparison grid labels its own)
+    opacity: float = 1.0           # of the fluid surface (below 1, bodies under the water show through it)
 
 
 def _fluid(pv, sc: Scene):
@@ -174,7 +175,7 @@ def draw(pl, pv, sc: Scene, size: tuple[int, int]):
     if fluid.n_points:
         if sc.surface:
             pl.add_mesh(fluid, scalars="value", cmap=FLUID_CMAP, clim=sc.clim, smooth_shading=True,
-                        scalar_bar_args=bar, specular=0.3, show_scalar_bar=sc.annotate)
+                        scalar_bar_args=bar, specular=0.3, show_scalar_bar=sc.annotate, opacity=sc.opacity)
         else:
             px = sc.camera.world_per_pixel(size[1]) if sc.camera else 1.0
             ps = max(2.0, 1.3 * 2.0 * sc.run.radius / px)
@@ -217,7 +218,8 @@ def plotter(size: tuple[int, int]):
 
 def render_run(out, surface: bool = False, color: str = "speed", camera: str | None = None,
                fps: float | None = None, size: tuple[int, int] = (1280, 720), frames: str | None = None,
-               outdir=None, movie: bool = True, clim: tuple[float, float] | None = None, progress=None):
+               outdir=None, movie: bool = True, clim: tuple[float, float] | None = None, progress=None,
+               opacity: float = 1.0):
     """Render the selected frames of ``out`` to PNGs (and an MP4); returns (pngs, mp4 path or None)."""
     if color not in COLORS:
         raise RenderError(f"--color {color!r}: choose one of {', '.join(COLORS)}")
@@ -236,7 +238,7 @@ def render_run(out, surface: bool = False, color: str = "speed", camera: str | N
     pngs = []
     try:
         for fr in (progress(chosen) if progress else chosen):
-            draw(pl, pv, Scene(run, fr, color, surface, clim, cam), size)
+            draw(pl, pv, Scene(run, fr, color, surface, clim, cam, opacity=opacity), size)
             path = dest / f"frame_{fr.index:05d}.png"
             save_png(path, pl.screenshot(return_img=True))
             pngs.append(path)
