@@ -175,6 +175,8 @@ def make(fig_name: str, out: Path, radius: float | None = None, until: float | N
     record["panels"] = [str(p.relative_to(out)) for p in panels]
     paths = compare(outs, out, times=times, columns=len(times), color="speed", camera=fig.camera, surface=True,
                     progress=bar, labels=[label(n) for n in names], panels=panels, opacity=fig.opacity)
+    summary = out / "summary.csv"                 # the run column relative to DIR (no machine's directories)
+    summary.write_text(summary.read_text().replace(f"{out / 'runs'}/", "runs/"))
     (out / "stats").mkdir(exist_ok=True)
     for n, o in zip(names, outs):
         shutil.copyfile(o / "stats.csv", out / "stats" / f"{n}.csv")

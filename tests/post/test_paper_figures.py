@@ -67,6 +67,7 @@ def test_the_labels_name_each_run_s_method_and_parameter(fig2):
             assert mat["Bender et al. 2017"]["vorticity"] == want[1]
     rows = list(csv.DictReader(open(out / "summary.csv")))
     assert [r["label"] for r in rows] == [rec["labels"][n] for n in RUNS]
+    assert [r["run"] for r in rows] == [f"runs/{n}" for n in RUNS]             # no machine's directories
 
 
 def test_stats_and_movies_beside_the_pictures_and_a_second_call_keeps_the_runs(fig2):
