@@ -40,6 +40,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from record import run_info  # noqa: E402
 
+from rankine.progress import RunProgress, items_bar  # noqa: E402
+
 RANKINE = "Materials.0.Wang et al. 2020.beta"
 MICROPOLAR = "Materials.0.Bender et al. 2017.vorticity"
 # the base solver computes the SPH curl only for its enstrophy column (the models compute it anyway)
@@ -85,32 +87,6 @@ FIGURES = {
 }
 
 
-class _Bar:
-    """A tqdm bar over simulated time for one run."""
-
-    def __init__(self, name: str, until: float, quiet: bool):
-        self.name, self.until, self.quiet = name, until, quiet
-
-    def on_start(self, sim):
-        if self.quiet:
-            return
-        from tqdm import tqdm
-        tty = sys.stderr.isatty()
-        self.bar = tqdm(total=round(self.until, 6), initial=round(sim.t, 6), desc=self.name, unit="s",
-                        file=sys.stderr, mininterval=0.5 if tty else 30.0,
-                        bar_format="{l_bar}{bar}| t = {n:.2f}/{total:.2f} s [{elapsed}<{remaining}{postfix}]")
-
-    def on_step(self, sim, stats):
-        if not self.quiet:
-            self.bar.set_postfix_str(f"{sim.fluid.n} particles, dt {sim.dt:.1e}", refresh=False)
-            self.bar.n = min(round(sim.t, 6), self.bar.total)
-            self.bar.update(0)
-
-    def on_end(self, sim):
-        if not self.quiet:
-            self.bar.close()
-
-
 def _run_json(out: Path) -> dict:
     try:
         return json.loads((out / "run.json").read_text())
@@ -132,8 +108,8 @@ def run_one(scene: str, out: Path, overrides: dict, until: float, name: str, qui
         how = "kept"
     else:                           # a run of another scene (the figure's settings changed) starts afresh
         resume = same and checkpoint.newest(out) is not None
-        run_to_directory(loaded, out, until=until, callbacks=[_Bar(name, until, quiet)], force=not resume,
-                         resume=resume, preview=False)
+        bar = [] if quiet else [RunProgress(until, None, sys.stderr, desc=name)]
+        run_to_directory(loaded, out, until=until, callbacks=bar, force=not resume, resume=resume, preview=False)
         how = "resumed" if resume else "run"
     rows = list(csv.DictReader(open(out / "stats.csv")))
     return {"overrides": overrides, "how": how, "wall_s": round(time.perf_counter() - t0, 1),
@@ -168,7 +144,7 @@ def make(fig_name: str, out: Path, radius: float | None = None, until: float | N
             overrides["Configuration.particleRadius"] = radius
         record["runs"][name] = run_one(fig.scene, out / "runs" / name, overrides, until, name, quiet)
     outs = [out / "runs" / n for n in names]
-    bar = None if quiet else _progress("pictures")
+    bar = None if quiet else items_bar("pictures", "picture")
     (out / "panels").mkdir(exist_ok=True)
     panels = [out / "panels" / f"{n}_t{t:g}.png" for n in names for t in times]
     record["labels"] = {n: label(n) for n in names}
@@ -185,8 +161,9 @@ def make(fig_name: str, out: Path, radius: float | None = None, until: float | N
         for n, o in zip(names, outs):
             every = _every(o, fps)
             _, mp4 = render_run(o, surface=True, color="speed", camera=fig.camera, size=(640, 360),
-                                frames=f"::{every}", outdir=o / "movie", progress=None if quiet else
-                                _progress(f"movie {n}"), clim=None, opacity=fig.opacity)
+                                frames=f"::{every}", outdir=o / "movie",
+                                progress=None if quiet else items_bar(f"movie {n}", "picture"), clim=None,
+                                opacity=fig.opacity)
             if mp4 is not None:
                 shutil.copyfile(mp4, out / "movies" / f"{n}.mp4")
                 paths[f"movie_{n}"] = out / "movies" / f"{n}.mp4"
@@ -202,11 +179,6 @@ def _every(run_out: Path, fps: float | None) -> int:
     if not fps:
         return 1
     return max(1, round(RunDir(run_out).fps / fps))
-
-
-def _progress(what: str):
-    from tqdm import tqdm
-    return lambda items: tqdm(items, desc=what, file=sys.stderr, mininterval=0.5 if sys.stderr.isatty() else 30.0)
 
 
 def main(argv=None):

@@ -94,7 +94,7 @@ def end_condition(loaded, until=None, steps=None) -> tuple[float | None, int | N
 def _clear_outputs(out: Path) -> None:
     for name in ("frames", "checkpoints"):
         shutil.rmtree(out / name, ignore_errors=True)
-    for name in ("stats.csv", "failed_state.vtu", "preview.png", "run.json"):
+    for name in ("stats.csv", "bodies.csv", "failed_state.vtu", "preview.png", "run.json"):
         (out / name).unlink(missing_ok=True)
 
 

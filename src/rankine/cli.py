@@ -27,6 +27,8 @@ import signal
 import sys
 import time
 
+from .progress import RunProgress, items_bar
+
 
 EXIT_OUTPUT = 74                 # sysexits.h EX_IOERR
 
@@ -136,41 +138,6 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-class _Progress:
-    """tqdm over simulated time; in a non-TTY log it refreshes every 10 s instead of 0.1 s."""
-
-    def __init__(self, total_time, total_steps, stream):
-        self.args = (total_time, total_steps, stream)
-
-    def on_start(self, sim):
-        from tqdm import tqdm
-
-        total_time, total_steps, stream = self.args
-        tty = stream.isatty()
-        self.by_steps = total_time is None
-        self.first = sim.step_count
-        self.bar = tqdm(total=total_steps if self.by_steps else round(total_time, 6), file=stream,
-                        initial=0 if self.by_steps else round(sim.t, 6),
-                        unit="step" if self.by_steps else "s", mininterval=0.1 if tty else 10.0,
-                        bar_format=("{l_bar}{bar}| {n_fmt}/{total_fmt} steps [{elapsed}<{remaining}{postfix}]"
-                                    if self.by_steps
-                                    else "{l_bar}{bar}| t = {n:.3f}/{total:.3f} s [{elapsed}<{remaining}{postfix}]"),
-                        dynamic_ncols=tty)
-        self.t0 = time.perf_counter()
-
-    def on_step(self, sim, stats):
-        rate = (sim.step_count - self.first) / max(time.perf_counter() - self.t0, 1e-9)
-        self.bar.set_postfix_str(f"{rate:.1f} steps/s, {sim.fluid.n} particles, dt {sim.dt:.2e}", refresh=False)
-        if self.by_steps:
-            self.bar.update(1)
-        else:                                   # set n (summed float increments can overshoot the total)
-            self.bar.n = min(round(sim.t, 6), self.bar.total)
-            self.bar.update(0)
-
-    def on_end(self, sim):
-        self.bar.close()
-
-
 def _cmd_scenes() -> int:
     import json
 
@@ -232,8 +199,8 @@ class _NewWarnings:
 
 
 def _progress(a, until, steps, printed: int = 0):
-    return [_NewWarnings(printed)] + ([] if a.quiet else [_Progress(until if steps is None else None, steps,
-                                                                    sys.stderr)])
+    return [_NewWarnings(printed)] + ([] if a.quiet else [RunProgress(until if steps is None else None, steps,
+                                                                      sys.stderr)])
 
 
 def _finish(sim, out, t0) -> int:
@@ -287,13 +254,7 @@ def _cmd_resume(a) -> int:
 
 
 def _bar(a, what):
-    if a.quiet:
-        return None
-    from tqdm import tqdm
-
-    tty = sys.stderr.isatty()
-    return lambda items: tqdm(items, desc=what, unit="picture" if what != "surface" else "frame", file=sys.stderr,
-                              mininterval=0.1 if tty else 10.0)
+    return None if a.quiet else items_bar(what, "picture" if what != "surface" else "frame")
 
 
 def _floats(text: str, n: int | None, what: str) -> list[float]:

@@ -143,7 +143,7 @@ class FrameWriter:
         self.resumed_frame = next_frame       # a resumed run's counter, from its checkpoint
         self.next_frame = 0
         self.written: list[Path] = []
-        self.body_lines: list[str] = []
+        self._bodies: AppendedFile | None = None
         self.index: dict[str, list[tuple[float, str]]] = {"particles": [], "bodies": []}
 
     def _record(self, kind: str, t: float, name: str):
@@ -178,15 +178,20 @@ class FrameWriter:
             self._body_rows(sim)
         self.next_frame += 1
 
-    def _body_rows(self, sim):
-        """Append this frame's rows to OUT/bodies.csv (rewritten whole, atomically: a few rows per frame)."""
+    def _start_bodies(self, kept: list[str]):
+        """OUT/bodies.csv with its header and ``kept`` rows (written atomically), then appended to."""
         path = self.dir.parent / "bodies.csv"
-        rows = []
-        for i, (x, q, v, w) in enumerate(sim.bodies.body_states(sim.t)):
-            rows.append(",".join([repr(float(sim.t)), str(i)] + [f"{float(c):.9g}" for c in (*x, *q, *v, *w)]))
-        self.body_lines += rows
         with atomic(path) as tmp:
-            Path(tmp).write_text(BODY_HEADER + "\n" + "".join(line + "\n" for line in self.body_lines))
+            tmp.write_text(BODY_HEADER + "\n" + "".join(line + "\n" for line in kept))
+        self._bodies = AppendedFile(path)
+
+    def _body_rows(self, sim):
+        """Append this frame's rows to OUT/bodies.csv, the frame's rows whole or not at all."""
+        if self._bodies is None:
+            self._start_bodies([])
+        self._bodies.append("".join(
+            ",".join([repr(float(sim.t)), str(i)] + [f"{float(c):.9g}" for c in (*x, *q, *v, *w)]) + "\n"
+            for i, (x, q, v, w) in enumerate(sim.bodies.body_states(sim.t))))
 
     def on_start(self, sim):
         if self.resumed_frame is not None:
@@ -194,9 +199,9 @@ class FrameWriter:
             for kind in self.index:
                 self.index[kind] = [(t, name) for t, name in read_pvd(self.dir / f"{kind}.pvd")
                                     if (frame_index(name) or 0) < self.next_frame]
-            # the body rows of the frames before the checkpoint (its time, exact: rows carry repr(t))
-            self.body_lines = [ln for ln in _read_lines(self.dir.parent / "bodies.csv")[1:]
-                               if ln and float(ln.split(",", 1)[0]) <= sim.t]
+            if sim.bodies.placements:   # keep the body rows of the frames before the checkpoint (exact: repr(t))
+                self._start_bodies([ln for ln in _read_lines(self.dir.parent / "bodies.csv")[1:]
+                                    if ln.count(",") == BODY_HEADER.count(",") and float(ln.split(",", 1)[0]) <= sim.t])
         elif sim.step_count == 0 and self.next_frame == 0:
             sim.refresh_density()
             self._write(sim)
@@ -207,30 +212,24 @@ class FrameWriter:
         if sim.t >= self.next_frame / self.fps - 1e-9:
             self._write(sim)
 
+    def on_end(self, sim):
+        if self._bodies is not None:
+            self._bodies.close()
+            self._bodies = None
 
-class StatsWriter:
-    """stats.csv, one row per step, each row written whole or not at all (unbuffered appends; a row
-    a full disk cut short is truncated away again before OutputError is raised)."""
 
-    def __init__(self, out: Path):
-        self.path = Path(out) / "stats.csv"
-        self._f = None
+class AppendedFile:
+    """A text file appended in whole pieces: unbuffered writes; a piece a full disk cut short is truncated
+    away again before OutputError is raised (stats.csv, bodies.csv)."""
 
-    def on_start(self, sim):
-        self.columns = sim.stats_columns()
+    def __init__(self, path: Path):
+        self.path = Path(path)
         with writing(self.path):
-            new = not self.path.exists() or self.path.stat().st_size == 0
+            self.new = not self.path.exists() or self.path.stat().st_size == 0
             self._f = open(self.path, "ab", buffering=0)
-        self._buf = io.StringIO()
-        self._w = csv.DictWriter(self._buf, fieldnames=self.columns, extrasaction="ignore")
-        if new:
-            self._w.writeheader()
-            self._append()
 
-    def _append(self):
-        data = memoryview(self._buf.getvalue().encode())
-        self._buf.seek(0)
-        self._buf.truncate()
+    def append(self, text: str):
+        data = memoryview(text.encode())
         start = self._f.seek(0, os.SEEK_END)
         with writing(self.path):
             try:
@@ -241,14 +240,40 @@ class StatsWriter:
                     self._f.truncate(start)
                 raise
 
+    def close(self):
+        self._f.close()
+
+
+class StatsWriter:
+    """stats.csv, one row per step, each row written whole or not at all (AppendedFile)."""
+
+    def __init__(self, out: Path):
+        self.path = Path(out) / "stats.csv"
+        self._file = None
+
+    def on_start(self, sim):
+        self.columns = sim.stats_columns()
+        self._file = AppendedFile(self.path)
+        self._buf = io.StringIO()
+        self._w = csv.DictWriter(self._buf, fieldnames=self.columns, extrasaction="ignore")
+        if self._file.new:
+            self._w.writeheader()
+            self._append()
+
+    def _append(self):
+        text = self._buf.getvalue()
+        self._buf.seek(0)
+        self._buf.truncate()
+        self._file.append(text)
+
     def on_step(self, sim, stats):
         self._w.writerow({k: (f"{v:.9g}" if isinstance(v, float) else v) for k, v in stats.items()})
         self._append()
 
     def on_end(self, sim):
-        if self._f:
-            self._f.close()
-            self._f = None
+        if self._file:
+            self._file.close()
+            self._file = None
 
 
 def write_static(out: Path, sim) -> None:

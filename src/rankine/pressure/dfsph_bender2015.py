@@ -79,27 +79,38 @@ def _kernel_factor(n: qd.i32, x: qd.template(), m: qd.template(), nbr: PairIndex
         alpha[i] = a
 
 
+DEFICIENT = -1.0e30             # _signed_error of a particle the divergence solve leaves out
+
+
+@qd.func
+def _signed_error(i, x, v, m, nbr: qd.template(), off, fw: qd.template(), xb, vb, vol, nbrb: qd.template(), offb,
+                  fwb: qd.template(), rho0: qd.f32, dt: qd.f32, rho, divergence: qd.i32, min_nbrs: qd.i32):
+    """The density error [kg/m^3] the current velocities make in one step, signed (< 0: expanding):
+    density solve    [BK15] Alg. 3: rho_i + dt D rho_i/Dt - rho0
+    divergence solve [BK15] Alg. 2: dt D rho_i/Dt, DEFICIENT below min_nbrs neighbours"""
+    d = velocity_divergence(i, x, v, m, nbr, off, fw, xb, vb, vol, nbrb, offb, fwb, rho0)
+    e = rho[i] + dt * d - rho0
+    if divergence:
+        e = DEFICIENT
+        if off[i][1] - off[i][0] + offb[i][1] - offb[i][0] >= min_nbrs:
+            e = dt * d
+    return e
+
+
 @qd.kernel
 def _kernel_kappa(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), nbr: PairIndex,
                   off: qd.template(), fw: PairFactor, xb: qd.template(), vb: qd.template(), vol: qd.template(),
                   nbrb: PairIndex, offb: qd.template(), fwb: PairFactor, rho0: qd.f32, dt: qd.f32, rho: qd.template(),
                   alpha: qd.template(), kappa: qd.template(), divergence: qd.i32,
                   min_nbrs: qd.i32) -> qd.types.vector(2, qd.i64):
-    # e_i: the density error the current velocities make in one step, in kg/m^3
-    #   density solve    [BK15] Alg. 3: e_i = max(rho_i + dt D rho_i/Dt - rho0, 0)
-    #   divergence solve [BK15] Alg. 2: e_i = dt max(D rho_i/Dt, 0), 0 below min_nbrs neighbours
+    # e_i = max(_signed_error, 0): the compression the current velocities make in one step, in kg/m^3
     # kappa_i = e_i alpha_i / dt^2 (for the divergence solve this is (1/dt) D rho_i/Dt alpha_i)
     # returns (sum e_i, max e_i) in fixed point (kernels/reduce.py: the same in every run)
     err = qd.i64(0)
     worst = qd.i64(0)
     for i in range(n):
-        d = velocity_divergence(i, x, v, m, nbr, off, fw, xb, vb, vol, nbrb, offb, fwb, rho0)
-        e = 0.0
-        if divergence:
-            if off[i][1] - off[i][0] + offb[i][1] - offb[i][0] >= min_nbrs:
-                e = dt * qd.max(d, 0.0)
-        else:
-            e = qd.max(rho[i] + dt * d - rho0, 0.0)
+        e = qd.max(_signed_error(i, x, v, m, nbr, off, fw, xb, vb, vol, nbrb, offb, fwb, rho0, dt, rho, divergence,
+                                 min_nbrs), 0.0)
         kappa[i] = e * alpha[i] / (dt * dt)
         ef = fixed(e)
         err += ef
@@ -113,16 +124,10 @@ def _kernel_warm_start(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.temp
                        nbrb: PairIndex, offb: qd.template(), fwb: PairFactor, rho0: qd.f32, dt: qd.f32,
                        rho: qd.template(), total: qd.template(), kappa: qd.template(), factor: qd.f32,
                        divergence: qd.i32, min_nbrs: qd.i32, separating: qd.f32):
-    # kappa = factor x the last step's total, only for the particles the solve would push this step
-    # (the error e of _kernel_kappa, measured at the starting velocities, is positive)
+    # kappa = factor x the last step's total, except where the starting velocities expand the particle by
+    # more than ``separating`` [kg/m^3] within the step (and for particles the divergence solve leaves out)
     for i in range(n):
-        d = velocity_divergence(i, x, v, m, nbr, off, fw, xb, vb, vol, nbrb, offb, fwb, rho0)
-        e = -separating                           # deficient particles get no divergence pressure
-        if divergence:
-            if off[i][1] - off[i][0] + offb[i][1] - offb[i][0] >= min_nbrs:
-                e = dt * d
-        else:
-            e = rho[i] + dt * d - rho0
+        e = _signed_error(i, x, v, m, nbr, off, fw, xb, vb, vol, nbrb, offb, fwb, rho0, dt, rho, divergence, min_nbrs)
         k = 0.0
         if e > -separating:
             k = factor * total[i]

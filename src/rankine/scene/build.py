@@ -9,9 +9,9 @@ from ..forces.viscosity_standard import StandardViscosity
 from ..forces.xsph import XSPH
 from ..geometry import shapes
 from ..geometry.mesh import GeometryError, load_mesh, offset_surface, place
-from ..geometry.sampling import inside_mesh, lattice_box, lattice_in_mesh, sample_surface
+from ..geometry.sampling import inside_mesh, lattice_box, lattice_in_mesh, rotation_matrix, sample_surface
 from ..geometry.triangles import close_pairs, is_watertight, merge_vertices
-from ..io.points import is_particle_file
+from ..io.points import PointFileError, is_particle_file, read_points
 from .. import pressure  # noqa: F401  (registers the pressure solvers)
 from .load import LoadedScene, SceneError, load_scene
 
@@ -205,9 +205,6 @@ DENSE_FILE = 0.9
 def _particles_from_file(loaded: LoadedScene, i: int, fm, path, r: float, budget):
     """The particles of a particle file, placed as SPlisHSPlasH places them (x' = R (S x) + t; a velocity in
     the file is rotated with them; initialVelocity and initialAngularVelocity are added)."""
-    from ..geometry.sampling import rotation_matrix
-    from ..io.points import PointFileError, read_points
-
     where = f"{loaded.source}: FluidModels.{i}.particleFile"
     if fm.invert:
         raise SceneError(f"{loaded.source}: FluidModels.{i}.invert: {fm.particleFile} is a particle file, which "
@@ -330,7 +327,6 @@ def bodies_and_sources(loaded: LoadedScene, boundary, body_of, meshes, domain, c
         except MotionError as exc:
             raise SceneError(f"{loaded.source}: {exc}") from None
         moving.append((i, int(idx[0]), len(idx), motion))
-    from ..geometry.sampling import rotation_matrix
     placements = [(np.asarray(rb.translation, float), rotation_matrix(rb.rotationAxis, rb.rotationAngle))
                   for rb in scene.RigidBodies]
     bodies = KinematicBodies(boundary, moving, meshes, placements)
