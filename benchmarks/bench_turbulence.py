@@ -9,7 +9,7 @@ Usage:
 
 Models are named as the material's vorticityMethod, with block entries after '@' joined by '+'
 (rankine@beta=0.2, micropolar@vorticity=0.4), or a preset: rankine_literal (two-sided delta_omega,
-nu 0.05 in eq. 2 and r_c, no limits), vorticity_refinement_splishsplash (eq. 2 without its limit).
+nu 0.05 in eq. 2 and r_c, no limits, no energy budget), vorticity_refinement_splishsplash (eq. 2 without its limit).
 
 The scene is the dam break of bench_vs_splishsplash.py (DFSPH, Akinci boundaries, fixed dt 2 ms,
 maxError 0.05 %, standard viscosity 0.01); r = 0.0063 m gives 113K fluid particles. Models:
@@ -52,7 +52,7 @@ BLOCKS = {"rankine": "Wang et al. 2020", "micropolar": "Bender et al. 2017",
           "vorticity_confinement": "Vorticity confinement", "vorticity_refinement": "Liu et al. 2021"}
 # the paper's method taken literally: two-sided delta_omega, one nu (0.05) in eq. 2 and r_c, no limits
 PRESETS = {"rankine_literal": ("rankine", {"deltaOmega": "signed", "idealViscosity": 0.05, "limitCoreRadius": False,
-                                            "limitDiffusion": False}),
+                                            "limitDiffusion": False, "limitEnergy": "none"}),
            "vorticity_refinement_splishsplash": ("vorticity_refinement", {"limitDiffusion": False})}
 
 

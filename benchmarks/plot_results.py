@@ -5,14 +5,21 @@
 turbulence_dam_break_30k_1s.png: kinetic energy and enstrophy over time of every rankine model run
 on the 30K dam break (turbulence_dam_break_30k_1s_<model>.csv, written by bench_turbulence.py
 curves), with SPlisHSPlasH 2.19's runs of the same scene dashed.
+vs_splishsplash.png: ms per step of rankine and SPlisHSPlasH for each solver and resolution, and the
+iterations per step, from vs_splishsplash.json (written by bench_vs_splishsplash.py); drawn when that
+file is there.
 """
 from __future__ import annotations
 
 import argparse
 import csv
+import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from record import load  # noqa: E402
+
 STEM = "turbulence_dam_break_30k_1s"
 
 
@@ -50,10 +57,45 @@ def turbulence(results: Path) -> Path:
     return draw(runs, results / f"{STEM}.png")
 
 
+def performance(results: Path) -> Path | None:
+    """vs_splishsplash.png from vs_splishsplash.json; None when there is no such file."""
+    import matplotlib
+    import matplotlib.figure
+
+    path = results / "vs_splishsplash.json"
+    if not path.exists():
+        return None
+    doc = load(path)
+    rows = [r for r in doc["results"] if "ms" in r["rankine"] and "ms" in r["splishsplash"]]
+    labels = [f"{r['solver'].upper()}\n{r['rankine'].get('n', 0) / 1e3:.0f}K (r = {r['radius']:g} m)" for r in rows]
+    x = range(len(rows))
+    fig = matplotlib.figure.Figure(figsize=(10, 4.2))
+    axs = fig.subplots(1, 2)
+    for k, (code, colour) in enumerate((("rankine", "tab:blue"), ("splishsplash", "tab:orange"))):
+        name = "rankine" if code == "rankine" else "SPlisHSPlasH 2.19"
+        xs = [i + (k - 0.5) * 0.38 for i in x]
+        axs[0].bar(xs, [r[code]["ms"] for r in rows], 0.38, color=colour, label=name)
+        axs[1].bar(xs, [r[code].get("its", 0) + r[code].get("its_v", 0) for r in rows], 0.38, color=colour)
+    m = doc["machine"]
+    title = f"{m.get('cpu', '?')}, {doc['settings'].get('threads', '?')} threads, {m.get('date', '?')[:10]}"
+    axs[0].set(ylabel="ms per step (median)", title=title, xticks=list(x), xticklabels=labels)
+    axs[1].set(ylabel="solver iterations per step (density + divergence)", xticks=list(x), xticklabels=labels)
+    axs[0].title.set_fontsize(8)
+    fig.legend(*axs[0].get_legend_handles_labels(), loc="lower center", ncol=2, frameon=False)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    out = results / "vs_splishsplash.png"
+    fig.savefig(out, dpi=110)
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m benchmarks plot", description=__doc__.splitlines()[0])
     ap.add_argument("--results", default=str(HERE / "results"))
-    print(turbulence(Path(ap.parse_args(argv).results)))
+    results = Path(ap.parse_args(argv).results)
+    print(turbulence(results))
+    perf = performance(results)
+    if perf is not None:
+        print(perf)
 
 
 if __name__ == "__main__":

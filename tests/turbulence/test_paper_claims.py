@@ -1,8 +1,8 @@
 """The Rankine paper's claims as assertions, on small scenes (docs/turbulence.md, "The paper's claims").
 
 C1 recovers lost energy: the kinetic energy at 1.5 s and its mean over the run strictly ordered in
-beta (0, 0.2, 0.4, 0.6), and at 1.5 s at least 1.3x the base solver's at beta 0.6 (measured 1.37x
-with DFSPH and with IISPH). A Lamb-Oseen vortex tube (circulation 0.5 m^2/s, core 0.12 m) in a closed
+beta (0, 0.2, 0.4, 0.6), and at 1.5 s at least 1.3x the base solver's at beta 0.6 (measured 1.33x
+with DFSPH, 1.32x with IISPH). A Lamb-Oseen vortex tube (circulation 0.5 m^2/s, core 0.12 m) in a closed
 0.8 m box without gravity, the standard viscosity nu = 0.001 m^2/s (Re = Gamma / nu = 500), 1.5 s at
 dt 5 ms, r = 0.025 m. Here SPH's numerical dissipation dominates the physical one: the base solver
 loses 15.5 J of its 19.8 J, of which the viscous dissipation nu sum m |omega|^2 dt accounts for 2 J.
@@ -10,7 +10,8 @@ The refinement gives back the vorticity lost beyond eq. 2's viscous ideal, so th
 and more with more beta; it can never exceed what an SPH without numerical loss would keep
 (the initial energy minus the viscous dissipation).
 C2 no energy surge: in the closed vortex box and a closed dam break the total energy never exceeds its
-start, and outside the vortex's initial pressure transient (the first 0.3 s) it never rises in a step.
+start nor rises above its running minimum by more than 1 % of the start, and outside the vortex's
+initial pressure transient (the first 0.3 s) it never rises in a step.
 C3 convergence in static scenes: see test_turbulence_scenes.py (S1, the settled tank, and its pressure).
 C5 high-frequency detail: on a dam break the refinement raises the enstrophy sum m |omega|^2 (a sum
 the particle-scale curl dominates) over the base solver's, and the literal two-sided form lowers it.
@@ -77,6 +78,10 @@ def test_c2_no_energy_surge_in_the_closed_vortex_box(solver, beta):
     ek0, rows = _vortex(solver, beta)
     e = rows[:, 1] + rows[:, 2]
     assert e.max() <= ek0 * (1 + 1e-3), f"total energy {e.max():.4f} J above its start {ek0:.4f} J"
+    # the issue's bound: never more than 1 % of the start above the running minimum (the energy budget
+    # lets R give back at most the smallest loss of the last three steps; measured at most 0.54 %)
+    rise = float(np.max(e - np.minimum.accumulate(e)))
+    assert rise <= 0.01 * ek0, f"the total energy rose {rise:.4f} J above its running minimum"
     late = rows[:, 0] > 0.3
     rise = np.diff(e)[late[1:]]
     assert rise.max() <= 1e-3 * ek0, f"the total energy rose by {rise.max():.4f} J in a step after 0.3 s"
@@ -121,6 +126,6 @@ def test_c2_c5_dam_break_energy_and_particle_scale_vorticity():
     ens = {b: _mean_enstrophy(r) for b, r in runs.items()}
     print(f"signed: mean enstrophy {_mean_enstrophy(signed):.0f}")
     # more particle-scale vorticity than the base solver, growing with beta (measured, mean enstrophy after
-    # 0.25 s: 5,258 / 5,775 / 6,208 at beta 0 / 0.6 / 1; 5,303 and 5,332 at 0.2 and 0.4)
+    # 0.25 s: 5,258 / 5,773 / 6,186 at beta 0 / 0.6 / 1; 5,331 and 5,372 at 0.2 and 0.4)
     assert ens[0.0] < ens[0.6] < ens[1.0]
     assert _mean_enstrophy(signed) < 0.9 * ens[0.0]

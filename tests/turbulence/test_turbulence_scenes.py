@@ -9,7 +9,7 @@ values behind the bounds are in docs/turbulence.md.
   solver's band from the same three perturbations. DFSPH with the Rankine refinement: 0.0070-0.0090 J.
 * S2, a Lamb-Oseen vortex tube (Gamma 0.5 m^2/s, sigma 0.12 m) in a closed 0.8 m box without gravity
   or viscosity: giving back the vorticity SPH takes adds energy there (nothing damps the particle-scale
-  motion that energy went into); the loader warns, and limitEnergy holds it. The unsafe core radius
+  motion that energy went into); the energy budget holds it (without one the loader warns). The unsafe core radius
   is limited and warned about; the literal setting blows up or is stopped by the monitor.
 * S3, dam break (r = 0.025 m, 1 s, about 540 steps): per step, the energy the refinement adds against
   what the rest of the step dissipated. The solver itself adds energy in a few steps (splash impacts);
@@ -105,18 +105,22 @@ def _vortex(beta):
     return _vortex_box(beta)
 
 
-def test_s2_inviscid_vortex_is_warned_and_limit_energy_holds_it():
+def test_s2_inviscid_vortex_is_held_by_the_energy_budget():
     """Without viscosity nothing damps particle-scale motion: the energy SPH takes from the vortex stays
-    there, and giving the vortex its vorticity back adds energy (measured: 19.8 J -> 25.8 J in 0.6 s at
-    beta 0.6). The loader says so; limitEnergy (each neighbourhood gets back at most the mechanical
-    energy it lost) holds it to 20.5 J."""
-    ek, _, warn = _vortex(0.6)
+    there, and giving the vortex its vorticity back counts it twice. Without a budget (limitEnergy
+    "none") the loader warns and the energy rises (measured: 19.8 J -> 25.8 J in 0.6 s at beta 0.6).
+    The default budget ("step": R adds at most what the whole fluid lost) can never lift the energy
+    above its start; "particle" holds it too (measured 20.5 J at most)."""
+    ek_none, _, warn = _vortex_box(params={"beta": 0.6, "limitEnergy": "none"})
     assert any("has no viscosity" in w and "limitEnergy" in w for w in warn), warn
-    assert ek.max() > 1.1 * ek[0]
-    ek_lim, _, warn_lim = _vortex_box(params={"beta": 0.6, "limitEnergy": True})
-    assert not any("has no viscosity" in w for w in warn_lim), warn_lim
-    assert ek_lim.max() < 1.06 * ek_lim[0]
-    assert ek_lim[-1] > _vortex(0.0)[0][-1]                  # it still gives energy back
+    assert ek_none.max() > 1.1 * ek_none[0]
+    base = _vortex(0.0)[0]
+    for budget in ("step", "particle"):
+        ek, _, warn_b = _vortex_box(params={"beta": 0.6, "limitEnergy": budget})
+        assert not any("has no viscosity" in w for w in warn_b), warn_b
+        print(f"{budget}: energy {ek[0]:.3f} -> max {ek.max():.3f}, end {ek[-1]:.3f} J (base {base[-1]:.3f} J)")
+        assert ek.max() < (1.01 if budget == "step" else 1.06) * ek[0]
+        assert ek[-1] > base[-1]                          # it still gives energy back
 
 
 def test_s2_unsafe_setting_is_warned_and_limited_by_default():
@@ -125,9 +129,13 @@ def test_s2_unsafe_setting_is_warned_and_limited_by_default():
     ek_lim, _, warn_lim = _vortex_box(params=unsafe, T=0.3)
     assert any("r_c is limited to" in w and "4.44x" in w for w in warn_lim), warn_lim
     assert np.isfinite(ek_lim).all() and ek_lim.max() <= ek_lim[0] * 1.01
-    literal = dict(unsafe, limitCoreRadius=False)
+    # without the core-radius limit the energy budget alone still holds it (R never adds more than was lost)
+    ek_budget, _, warn_budget = _vortex_box(params=dict(unsafe, limitCoreRadius=False), T=0.3,
+                                            config={"speedLimit": 0})
+    assert any("limitCoreRadius is false" in w for w in warn_budget), warn_budget
+    assert np.isfinite(ek_budget).all() and ek_budget.max() <= ek_budget[0] * 1.01
+    literal = dict(unsafe, limitCoreRadius=False, limitEnergy="none")
     ek_lit, _, warn_lit = _vortex_box(params=literal, T=0.3, config={"speedLimit": 0})   # monitor off
-    assert any("limitCoreRadius is false" in w for w in warn_lit), warn_lit
     assert ek_lit.max() > 10 * ek_lit[0], "the literal unsafe setting should blow up (vorticity grows)"
     # with the default instability monitor the same run stops, naming the speed and the particle
     with pytest.raises(rankine.InstabilityError, match="above the limit .* worst particle id"):

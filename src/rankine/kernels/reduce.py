@@ -7,7 +7,9 @@ integers in units of 2^-20 kg/m^3 (integer addition is associative: every order 
 sum, on CPU threads and on the GPU). floor(e 2^20) is exact in f32 (a power-of-two scale), the
 resolution (1e-6 kg/m^3) is 1e-5 of SPlisHSPlasH's 0.01 % tolerance, and 1.5M particles with errors
 up to 1e4 kg/m^3 stay far below 2^63. Diagnostics (energies, enstrophy) are f64 sums and only feed
-stats.csv, never the state.
+stats.csv, never the state. Energies that do feed the state (the Rankine refinement's energy budget)
+are accumulated the same way in units of 2^-40 J (``fixed_energy``: 1e-12 J resolution, totals up to
+8e6 J).
 """
 from __future__ import annotations
 
@@ -26,6 +28,19 @@ def fixed(e):
 
 def from_fixed(s) -> float:
     return float(s) / FIXED_SCALE
+
+
+ENERGY_SCALE = 2.0 ** 40         # fixed-point units per J
+
+
+@qd.func
+def fixed_energy(e):
+    """e 2^40 truncated to i64 (e in J, either sign)."""
+    return qd.cast(e * ENERGY_SCALE, qd.i64)
+
+
+def from_fixed_energy(s) -> float:
+    return float(s) / ENERGY_SCALE
 
 
 SCAN_BLOCK = 1024                # entries per block of the two-level prefix sum

@@ -342,11 +342,11 @@ def _rankine_stability(scene: Scene, m, i: int, warnings: list[str]):
                             f"lost (the signed deltaOmega grows above 2; r_c <= {stable * 1e3:.3g} mm keeps it at "
                             f"{GAIN_TARGET:g})")
     viscous = (m.viscosityMethod in ("standard", "xsph") and m.viscosity > 0) or m.xsph > 0
-    if p.deltaOmega == "lost" and not p.limitEnergy and not viscous:
+    if p.deltaOmega == "lost" and p.limitEnergy == "none" and not viscous:
         warnings.append(f"{where}: the material has no viscosity: the large-scale energy SPH loses then stays in "
                         "particle-scale motion that nothing damps, and giving the vorticity back adds energy (a closed "
                         "vortex box gained 30 % in 0.6 s at beta 0.6). Give the material a viscosity (SPlisHSPlasH's "
-                        "scenes use 0.01 m^2/s) or set limitEnergy: true")
+                        "scenes use 0.01 m^2/s) or keep limitEnergy's budget ('step' or 'particle')")
     nu = ideal_viscosity(p, m.viscosity if m.viscosityMethod == "standard" else 0.0)
     nu_max = stable_diffusion(d, dt)
     if p.idealModel == "eq2" and nu > nu_max:

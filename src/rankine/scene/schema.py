@@ -138,10 +138,12 @@ class RankineParams(_Block):
     deltaOmega: Literal["lost", "signed"] = Field("lost", description=(
         "'lost': give back the magnitude of vorticity lost along the ideal, max(0, |w_ideal| - |w_act|); 'signed': "
         "the literal w_ideal - w_act, which also removes vorticity the flow gained and damps it"))
-    limitEnergy: bool = Field(False, description=(
-        "with deltaOmega 'lost': each particle gets back at most the mechanical energy its neighbourhood lost since "
-        "the last step (for inviscid scenes, where the lost large-scale energy stays in particle-scale motion; it "
-        "also weakens the refinement in viscous ones)"))
+    limitEnergy: Literal["step", "particle", "none"] = Field("step", description=(
+        "the energy budget: 'step', R adds at most the mechanical energy the whole fluid lost since the last "
+        "refinement (so it never raises the total energy); 'particle', each particle at most what its "
+        "neighbourhood lost (stricter: it also weakens the refinement in viscous scenes; with deltaOmega 'signed' it "
+        "acts as 'step'); "
+        "'none' (true and false are read as 'particle' and 'none')"))
     core: bool = Field(True, description="solid-body core branch phi = 1 for r <= r_c (false: eq. 6 alone)")
     idealModel: Literal["eq2", "frozen"] = Field("eq2", description=(
         "omega_ideal from eq. 2, or the stored vorticity alone (ablation)"))
@@ -151,6 +153,11 @@ class RankineParams(_Block):
     limitDiffusion: bool = Field(True, description=(
         "limit nu in eq. 2 to 0.067 d^2/dt, half the explicit-Euler stability bound (false: literal; the warning "
         "stays)"))
+
+    @field_validator("limitEnergy", mode="before")
+    @classmethod
+    def _budget(cls, v):
+        return {True: "particle", False: "none"}.get(v, v) if isinstance(v, bool) else v
 
     @field_validator("idealViscosity")
     @classmethod

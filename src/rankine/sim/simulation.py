@@ -173,7 +173,8 @@ class Simulation:
                 "pressure_iterations": int(self.solver.stats.get("pressure_iterations", 0)),
                 "n_fluid": self.fluid.n, "n_boundary": self.boundary.n, "sort_steps": self.neighbors.steps,
                 "sources": self.sources.state() if self.sources is not None else None,
-                "monitor": self.monitor.state() if self.monitor is not None else None}
+                "monitor": self.monitor.state() if self.monitor is not None else None,
+                "turbulence": self.turbulence.state() if self.turbulence is not None else None}
         return arrays, meta
 
     def load_state(self, arrays: dict[str, np.ndarray], meta: dict) -> None:
@@ -201,6 +202,8 @@ class Simulation:
         if self.sources is not None and meta["sources"] is not None:
             self.sources.load_state(meta["sources"])
         self.monitor = StabilityMonitor.from_state(self, self.config, meta["monitor"]) if meta["monitor"] else None
+        if self.turbulence is not None:
+            self.turbulence.load_state(meta.get("turbulence") or {})
         self.bodies.move(self.t)
 
     def pair_args(self) -> tuple:

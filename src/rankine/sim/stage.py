@@ -43,6 +43,13 @@ class TurbulenceModel(Stage):
         """The kinetic energy [J] this model added in the step just taken."""
         raise NotImplementedError
 
+    def state(self) -> dict:
+        """Scalars (JSON) the next step depends on beyond the persistent fields, for checkpoints."""
+        return {}
+
+    def load_state(self, state: dict) -> None:
+        """Continue from ``state()``."""
+
 
 def check_stages(stages) -> None:
     """Refuse a stage list the skeleton cannot run (a programming error, not a scene error)."""

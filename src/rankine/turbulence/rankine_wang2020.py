@@ -31,7 +31,11 @@ of the step), on the current velocities v and the length dt of the step just sim
       ``core``). The sign makes the refinement raise the vorticity along delta_omega (the paper's
       minus sign, with x_ij = x_i - x_j, would lower it). No kernel or volume weight; the sum stops
       1e-4 h short of h (``CUTOFF_BAND``) so that the neighbour set is symmetric.
-  R4  v_i += delta_u_i.
+  R4  v_i += s delta_u_i, s in [0, 1] the largest that keeps the energy R adds within the energy budget
+      (``limitEnergy``): "step" (default), the smallest loss of the whole fluid's mechanical energy over the
+      last BUDGET_STEPS refinement intervals (a per-particle ledger of m |v|^2 / 2 - m g . x after each
+      refinement, summed in fixed point); "particle", each particle at most the kernel average of what its
+      neighbourhood lost; "none".
   R5  omega_prev_i = curl(v)_i of the refined velocity.
 
 omega_prev starts as the curl of the initial velocity, and is a persistent particle field
@@ -59,6 +63,7 @@ import math
 import quadrants as qd
 
 from ..kernels.cubic_spline import PI
+from ..kernels.reduce import fixed_energy, from_fixed_energy
 from ..neighbors.grid import PairFactor, PairIndex
 from ..particles.container import FieldSpec
 from ..registry import register
@@ -73,6 +78,10 @@ GAIN_TARGET = 1.0          # the limited r_c puts back at most what was lost, in
 # lattice of spacing h/2 that the fluid starts on at rest (the continuum integral is 12; tests/turbulence
 # computes it)
 SUPPORT_SUM = 12.646
+# limitEnergy "step": R adds at most the smallest loss of the whole fluid over the last BUDGET_STEPS
+# refinement intervals; a one-step drop is mostly energy the pressure solve stores in compression and gives
+# back within a step or two, not dissipation (docs/turbulence.md)
+BUDGET_STEPS = 3
 
 
 def core_radius(beta: float, nu: float, dt: float) -> float:
@@ -113,9 +122,15 @@ def _kernel_energy_fresh(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.te
 
 @qd.kernel
 def _kernel_energy_lost(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), g: vec3,
-                        e_prev: qd.template(), lost: qd.template()):
+                        e_prev: qd.template(), lost: qd.template()) -> qd.i64:
+    # each particle's mechanical energy lost since the last refinement; returns their sum in fixed point
+    # (kernels/reduce.py: it sets the step's budget, so it is the same in every run)
+    total = qd.i64(0)
     for i in range(n):
-        lost[i] = e_prev[i] - mechanical_energy(m[i], x[i], v[i], g)
+        e = e_prev[i] - mechanical_energy(m[i], x[i], v[i], g)
+        lost[i] = e
+        total += fixed_energy(e)
+    return total
 
 
 @qd.kernel
@@ -161,15 +176,14 @@ def _kernel_lost(n: qd.i32, vol: qd.template(), m: qd.template(), nbr: PairIndex
 @qd.kernel
 def _kernel_induced_velocity(n: qd.i32, x: qd.template(), nbr: PairIndex, off: qd.template(), h: qd.f32,
                              rc: qd.f32, core: qd.i32, dw: qd.template(), du: qd.template(), v: qd.template(),
-                             m: qd.template(), capped: qd.i32, cap: qd.template(), g: vec3,
-                             e_after: qd.template()) -> qd.f64:
-    # R3 and R4 in one pass (delta_u reads positions and delta_omega only, so v can change here);
-    # with ``capped`` the energy delta_u adds to particle i, m (v . du + |du|^2 / 2), is at most cap_i
-    # (du scaled down to meet it). Stores each particle's mechanical energy after R in e_after and
-    # returns the kinetic energy added, sum m (v . du + |du|^2 / 2)
+                             m: qd.template(), capped: qd.i32, cap: qd.template()) -> qd.types.vector(2, qd.i64):
+    # R3 into du; with ``capped`` the energy du adds to particle i, m (v . du + |du|^2 / 2), is at most cap_i
+    # (du scaled down to meet it). Returns (sum m v . du, sum m |du|^2 / 2) in fixed point: the energy
+    # s du adds is s P + s^2 Q
     rc2 = rc * rc
     cut2 = (h * (1.0 - CUTOFF_BAND)) ** 2
-    e = qd.f64(0.0)
+    sp = qd.i64(0)
+    sq = qd.i64(0)
     for i in range(n):
         xi = x[i]
         u = qd.Vector([0.0, 0.0, 0.0])
@@ -181,18 +195,43 @@ def _kernel_induced_velocity(n: qd.i32, x: qd.template(), nbr: PairIndex, off: q
             phi = qd.select(core != 0 and r2 <= rc2, 1.0, rc2 / r2)
             u += qd.select(r2 < cut2, phi, 0.0) * dw[j].cross(d)
         u *= 0.5                         # (delta_omega_j / 2) x x_ij, halved once (exact in floating point)
-        vi = v[i]
-        p = m[i] * vi.dot(u)
+        p = m[i] * v[i].dot(u)
         q = 0.5 * m[i] * u.dot(u)
         if capped != 0 and p + q > cap[i]:
             # the largest s in [0, 1] with q s^2 + p s = cap_i (q > 0 here, and f(0) = 0 <= cap_i < f(1))
-            s = (-p + qd.sqrt(qd.max(p * p + 4.0 * q * cap[i], 0.0))) / (2.0 * q)
-            u *= qd.min(qd.max(s, 0.0), 1.0)
+            s = qd.min(qd.max((-p + qd.sqrt(qd.max(p * p + 4.0 * q * cap[i], 0.0))) / (2.0 * q), 0.0), 1.0)
+            u *= s
+            p *= s
+            q *= s * s
+        du[i] = u
+        sp += fixed_energy(p)
+        sq += fixed_energy(q)
+    return qd.Vector([sp, sq])
+
+
+@qd.kernel
+def _kernel_add_refinement(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.template(), du: qd.template(),
+                           scale: qd.f32, g: vec3, e_after: qd.template()) -> qd.f64:
+    # R4: du *= scale, v += du; stores each particle's mechanical energy after R in e_after (the ledger) and
+    # returns the kinetic energy added, sum m (v . du + |du|^2 / 2)
+    e = qd.f64(0.0)
+    for i in range(n):
+        u = scale * du[i]
+        vi = v[i]
         du[i] = u
         e += qd.f64(m[i] * (vi.dot(u) + 0.5 * u.dot(u)))
         v[i] = vi + u
-        e_after[i] = mechanical_energy(m[i], xi, vi + u, g)
+        e_after[i] = mechanical_energy(m[i], x[i], vi + u, g)
     return e
+
+
+def budget_scale(p: float, q: float, budget: float) -> float:
+    """The largest s in [0, 1] for which s du adds at most ``budget`` [J] (>= 0), s P + s^2 Q <= budget."""
+    if p + q <= budget:
+        return 1.0
+    if q <= 0.0:
+        return min(max(budget / p, 0.0), 1.0)
+    return min(max((-p + math.sqrt(max(p * p + 4.0 * q * budget, 0.0))) / (2.0 * q), 0.0), 1.0)
 
 
 @register("turbulence", "rankine")
@@ -215,8 +254,18 @@ class RankineRefinement(VorticityRestoring):
         self.eq2 = params.idealModel == "eq2"
         self.limit = bool(params.limitCoreRadius)
         self.signed = params.deltaOmega == "signed"
-        self.limit_energy = bool(params.limitEnergy) and not self.signed
-        self.stats = {"rankine_core_radius": 0.0}
+        # the energy budget (limitEnergy): "step", "particle" (with "lost" only) or "none"
+        self.budget_mode = "step" if params.limitEnergy == "particle" and self.signed else params.limitEnergy
+        self.budget = math.inf
+        self.losses: list[float] = []     # the whole fluid's losses of the last BUDGET_STEPS intervals [J]
+        self.stats = {"rankine_core_radius": 0.0, "rankine_budget_scale": 1.0}
+
+    def state(self) -> dict:
+        """The scalars the next step depends on (checkpoints): the budget's recent losses."""
+        return {"losses": list(self.losses)}
+
+    def load_state(self, state: dict) -> None:
+        self.losses = [float(e) for e in state.get("losses", [])]
 
     def core_radius(self, dt: float) -> float:
         rc = core_radius(self.beta, self.nu, dt)
@@ -236,37 +285,56 @@ class RankineRefinement(VorticityRestoring):
     def _g(self, sim):
         return vec3(*[float(c) for c in sim.gravity])
 
+    def initialise(self, sim):
+        """Start the history now: omega_prev and the energy ledger from the current velocities, no losses."""
+        self.losses = []
+        super().initialise(sim)
+
     def start_fresh(self, sim):
         f = sim.fluid
         _kernel_energy_fresh(f.n, f["x"], f["v"], f["m"], self._g(sim), f["vorticity_fresh"], f["mechanical_energy"])
         super().start_fresh(sim)
 
     def dissipated(self, sim, dt: float):
-        """R1 into the field delta_omega, and for "lost" the energy each neighbourhood lost into energy_cap."""
+        """R1 into the field delta_omega, and the energy budget: the mechanical energy lost since the last
+        refinement, by the whole fluid ("step", into ``budget``) or by each neighbourhood ("particle", into the
+        field energy_cap)."""
         nu = self.ideal_nu(dt)
+        f, nb = sim.fluid, sim.neighbors
+        self.budget = math.inf
+        if self.budget_mode != "none":
+            lost = _kernel_energy_lost(f.n, f["x"], f["v"], f["m"], self._g(sim), f["mechanical_energy"],
+                                       f["energy_lost"])
+            if self.budget_mode == "step":
+                self.losses = (self.losses + [from_fixed_energy(lost)])[-BUDGET_STEPS:]
+                self.budget = max(min(self.losses), 0.0)
         if self.signed:
             dissipated_vorticity(sim, dt, nu, self.eq2)
             return
-        f, nb = sim.fluid, sim.neighbors
         ideal_and_actual(sim, dt, nu, self.eq2, "omega_ideal", "omega_act")
-        if self.limit_energy:             # energy_cap is read only with the ledger on (it is 0 otherwise)
-            _kernel_energy_lost(f.n, f["x"], f["v"], f["m"], self._g(sim), f["mechanical_energy"], f["energy_lost"])
         _kernel_lost(f.n, f["V"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.fw, sim.h, sim.rho0, f["omega_ideal"],
-                     f["omega_act"], self.limit_energy, f["energy_lost"], f["delta_omega"], f["energy_cap"])
+                     f["omega_act"], self.budget_mode == "particle", f["energy_lost"], f["delta_omega"],
+                     f["energy_cap"])
 
     def induced_velocity(self, sim, rc: float, capped: bool | None = None) -> float:
-        """R3 + R4: delta_u from the field delta_omega with core radius rc, added to v (for "lost" at most
-        the energy_cap of each particle); returns the kinetic energy added [J]."""
+        """R3 + R4: delta_u from the field delta_omega with core radius rc, scaled to the energy budget and
+        added to v; returns the kinetic energy added [J]. ``capped=False``: the operator R3 alone, no budget."""
         f, nb = sim.fluid, sim.neighbors
-        capped = self.limit_energy if capped is None else capped
-        return float(_kernel_induced_velocity(f.n, f["x"], nb.ff.nbr, nb.ff.span, sim.h, rc, int(self.core),
-                                              f["delta_omega"], f["delta_u"], f["v"], f["m"], int(capped),
-                                              f["energy_cap"], self._g(sim), f["mechanical_energy"]))
+        if capped is None:
+            capped = self.budget_mode != "none"
+        per_particle = capped and self.budget_mode == "particle"
+        p, q = _kernel_induced_velocity(f.n, f["x"], nb.ff.nbr, nb.ff.span, sim.h, rc, int(self.core),
+                                        f["delta_omega"], f["delta_u"], f["v"], f["m"], int(per_particle),
+                                        f["energy_cap"])
+        scale = budget_scale(from_fixed_energy(p), from_fixed_energy(q), self.budget) if capped else 1.0
+        self.stats["rankine_budget_scale"] = scale
+        return float(_kernel_add_refinement(f.n, f["x"], f["v"], f["m"], f["delta_u"], scale, self._g(sim),
+                                            f["mechanical_energy"]))
 
     def refine(self, sim, dt: float) -> float:
         """R2-R4; beta = 0 (r_c = 0) leaves v untouched."""
         rc = self.core_radius(dt)
-        self.stats = {"rankine_core_radius": rc}
+        self.stats = {"rankine_core_radius": rc, "rankine_budget_scale": 1.0}
         if rc <= 0.0:
             sim.fluid["delta_u"].fill(0.0)
             return 0.0
