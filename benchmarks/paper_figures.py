@@ -5,7 +5,9 @@
     (the same as python benchmarks/paper_figures.py fig2 ...)
 
 fig2  Wang et al. 2020, Fig. 2: tunnel_hemisphere (about 95K fluid particles at its own radius, 10 s): the base
-      DFSPH, Rankine beta 0.2 and 0.4, micropolar nu_t 0.2 and 0.4 (the paper's four panels and the base).
+      DFSPH, Rankine beta 0.2 and 0.4, micropolar nu_t 0.2 and 0.4 (the paper's four panels and the base), and
+      Rankine beta 0.2 and 0.4 with the core radius's kinematicViscosity nu_c at the block's default 0.05 m^2/s
+      instead of the scene's 0.004 (with which r_c is far inside a particle at these betas).
 fig3  Fig. 3: propeller (1.13M at its own radius): DFSPH, Rankine beta 0.6, micropolar nu_t 0.2.
 fig4  Fig. 4: stirring (1.48M at its own radius): DFSPH, Rankine beta 0.6, micropolar nu_t 0.2.
 
@@ -48,8 +50,12 @@ MICROPOLAR = "Materials.0.Bender et al. 2017.vorticity"
 NONE = {"Materials.0.vorticityMethod": "none", "Configuration.computeVorticity": True}
 
 
-def _rankine(beta):
-    return {"Materials.0.vorticityMethod": "rankine", RANKINE: beta}
+RANKINE_NU = "Materials.0.Wang et al. 2020.kinematicViscosity"
+
+
+def _rankine(beta, nu_c=None):
+    """Rankine at beta; nu_c: the core radius's kinematicViscosity [m^2/s] (None: the scene's)."""
+    return {"Materials.0.vorticityMethod": "rankine", RANKINE: beta, **({RANKINE_NU: nu_c} if nu_c else {})}
 
 
 def _micropolar(nu_t):
@@ -60,9 +66,11 @@ def label(name: str) -> str:
     """The row label of a run: the method and its parameter."""
     if name == "dfsph":
         return "DFSPH, no turbulence model"
-    method, _, value = name.rpartition("_")
-    return {"rankine_beta": "Rankine (Wang 2020), beta = ", "micropolar_nu_t": "micropolar (Bender 2017), nu_t = "
+    head, _, nu_c = name.partition("_nu_c_")
+    method, _, value = head.rpartition("_")
+    text = {"rankine_beta": "Rankine (Wang 2020), beta = ", "micropolar_nu_t": "micropolar (Bender 2017), nu_t = "
             }[method] + value
+    return text + (f", nu_c = {nu_c}" if nu_c else "")
 
 
 @dataclass
@@ -78,6 +86,7 @@ class Figure:
 FIGURES = {
     "fig2": Figure("tunnel_hemisphere",
                    {"dfsph": NONE, "rankine_beta_0.2": _rankine(0.2), "rankine_beta_0.4": _rankine(0.4),
+                    "rankine_beta_0.2_nu_c_0.05": _rankine(0.2, 0.05), "rankine_beta_0.4_nu_c_0.05": _rankine(0.4, 0.05),
                     "micropolar_nu_t_0.2": _micropolar(0.2), "micropolar_nu_t_0.4": _micropolar(0.4)},
                    (2.5, 5.0, 7.5, 10.0), opacity=0.55),
     "fig3": Figure("propeller", {"dfsph": NONE, "rankine_beta_0.6": _rankine(0.6),

@@ -67,7 +67,7 @@ def performance(results: Path) -> Path | None:
         return None
     doc = load(path)
     rows = [r for r in doc["results"] if "ms" in r["rankine"] and "ms" in r["splishsplash"]]
-    labels = [f"{r['solver'].upper()}\n{r['rankine'].get('n', 0) / 1e3:.0f}K (r = {r['radius']:g} m)" for r in rows]
+    labels = [f"{r['solver'].upper()}\n{r['rankine'].get('n', 0) / 1e3:.0f}K" for r in rows]
     x = range(len(rows))
     fig = matplotlib.figure.Figure(figsize=(10, 4.2))
     axs = fig.subplots(1, 2)
@@ -76,9 +76,14 @@ def performance(results: Path) -> Path | None:
         xs = [i + (k - 0.5) * 0.38 for i in x]
         axs[0].bar(xs, [r[code]["ms"] for r in rows], 0.38, color=colour, label=name)
         axs[1].bar(xs, [r[code].get("its", 0) + r[code].get("its_v", 0) for r in rows], 0.38, color=colour)
+    for i, r in zip(x, rows):                  # rankine's time as a share of SPlisHSPlasH's, over each pair
+        top = max(r["rankine"]["ms"], r["splishsplash"]["ms"])
+        axs[0].annotate(f"{r['rankine']['ms'] / r['splishsplash']['ms']:.2f}x", (i, top), ha="center", va="bottom",
+                        fontsize=8)
     m = doc["machine"]
     title = f"{m.get('cpu', '?')}, {doc['settings'].get('threads', '?')} threads, {m.get('date', '?')[:10]}"
-    axs[0].set(ylabel="ms per step (median)", title=title, xticks=list(x), xticklabels=labels)
+    axs[0].set(ylabel="ms per step (median; label: rankine / SPlisHSPlasH)", title=title, xticks=list(x),
+               xticklabels=labels)
     axs[1].set(ylabel="solver iterations per step (density + divergence)", xticks=list(x), xticklabels=labels)
     axs[0].title.set_fontsize(8)
     fig.legend(*axs[0].get_legend_handles_labels(), loc="lower center", ncol=2, frameon=False)

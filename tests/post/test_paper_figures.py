@@ -14,7 +14,8 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 import paper_figures  # noqa: E402
 
-RUNS = ["dfsph", "rankine_beta_0.2", "rankine_beta_0.4", "micropolar_nu_t_0.2", "micropolar_nu_t_0.4"]
+RUNS = ["dfsph", "rankine_beta_0.2", "rankine_beta_0.4", "rankine_beta_0.2_nu_c_0.05", "rankine_beta_0.4_nu_c_0.05",
+        "micropolar_nu_t_0.2", "micropolar_nu_t_0.4"]
 TIMES = [0.08, 0.16]
 
 
@@ -54,6 +55,8 @@ def test_the_labels_name_each_run_s_method_and_parameter(fig2):
     assert rec["labels"] == {"dfsph": "DFSPH, no turbulence model",
                              "rankine_beta_0.2": "Rankine (Wang 2020), beta = 0.2",
                              "rankine_beta_0.4": "Rankine (Wang 2020), beta = 0.4",
+                             "rankine_beta_0.2_nu_c_0.05": "Rankine (Wang 2020), beta = 0.2, nu_c = 0.05",
+                             "rankine_beta_0.4_nu_c_0.05": "Rankine (Wang 2020), beta = 0.4, nu_c = 0.05",
                              "micropolar_nu_t_0.2": "micropolar (Bender 2017), nu_t = 0.2",
                              "micropolar_nu_t_0.4": "micropolar (Bender 2017), nu_t = 0.4"}
     # the labels are what each run ran: its run.json scene holds the method and the parameter
@@ -63,6 +66,9 @@ def test_the_labels_name_each_run_s_method_and_parameter(fig2):
         assert mat["vorticityMethod"] == want[0]
         if want[0] == "rankine":
             assert mat["Wang et al. 2020"]["beta"] == want[1]
+            assert mat["Wang et al. 2020"]["kinematicViscosity"] == 0.004          # the scene's own
+    nu_c = json.loads((out / "runs" / "rankine_beta_0.4_nu_c_0.05" / "run.json").read_text())["scene"]
+    assert nu_c["Materials"][0]["Wang et al. 2020"]["kinematicViscosity"] == 0.05
         if want[0] == "micropolar":
             assert mat["Bender et al. 2017"]["vorticity"] == want[1]
     rows = list(csv.DictReader(open(out / "summary.csv")))
@@ -89,3 +95,4 @@ def test_label_of_every_run_of_every_figure():
             assert text.startswith(("DFSPH", "Rankine", "micropolar"))
             if name != "dfsph":
                 assert text.endswith(name.rpartition("_")[2])
+                assert ("nu_c = " in text) == ("_nu_c_" in name)
