@@ -86,7 +86,8 @@ class Figure:
 FIGURES = {
     "fig2": Figure("tunnel_hemisphere",
                    {"dfsph": NONE, "rankine_beta_0.2": _rankine(0.2), "rankine_beta_0.4": _rankine(0.4),
-                    "rankine_beta_0.2_nu_c_0.05": _rankine(0.2, 0.05), "rankine_beta_0.4_nu_c_0.05": _rankine(0.4, 0.05),
+                    "rankine_beta_0.2_nu_c_0.05": _rankine(0.2, 0.05),
+                    "rankine_beta_0.4_nu_c_0.05": _rankine(0.4, 0.05),
                     "micropolar_nu_t_0.2": _micropolar(0.2), "micropolar_nu_t_0.4": _micropolar(0.4)},
                    (2.5, 5.0, 7.5, 10.0), opacity=0.55),
     "fig3": Figure("propeller", {"dfsph": NONE, "rankine_beta_0.6": _rankine(0.6),

@@ -67,10 +67,10 @@ def test_the_labels_name_each_run_s_method_and_parameter(fig2):
         if want[0] == "rankine":
             assert mat["Wang et al. 2020"]["beta"] == want[1]
             assert mat["Wang et al. 2020"]["kinematicViscosity"] == 0.004          # the scene's own
-    nu_c = json.loads((out / "runs" / "rankine_beta_0.4_nu_c_0.05" / "run.json").read_text())["scene"]
-    assert nu_c["Materials"][0]["Wang et al. 2020"]["kinematicViscosity"] == 0.05
         if want[0] == "micropolar":
             assert mat["Bender et al. 2017"]["vorticity"] == want[1]
+    nu_c = json.loads((out / "runs" / "rankine_beta_0.4_nu_c_0.05" / "run.json").read_text())["scene"]
+    assert nu_c["Materials"][0]["Wang et al. 2020"]["kinematicViscosity"] == 0.05
     rows = list(csv.DictReader(open(out / "summary.csv")))
     assert [r["label"] for r in rows] == [rec["labels"][n] for n in RUNS]
     assert [r["run"] for r in rows] == [f"runs/{n}" for n in RUNS]             # no machine's directories
