@@ -23,6 +23,14 @@ so a process never reaches the crash. A process may thus build any number of Sim
 different sizes one after another (a fuzz test, a resolution sweep in one worker). Kernels are compiled
 without fast math, so that a kernel instantiated for pooled fields gives the same bits as one for
 fresh fields.
+
+A kernel launch looks its arguments up in a per-kernel cache keyed by the id() of every argument,
+floats included, and drops an entry only when one of its field arguments dies. A time step (or any
+float computed per call) is a new object at a new address most of the time, so over a long run the
+caches grow by an entry per launch that sees new addresses: a 20,000-step soak grew from 162 to 229
+MB. ``trim_launch_caches()`` empties those caches (the next launch of each kernel re-reads its
+argument types, microseconds; nothing is recompiled); Simulation.step calls it every
+TRIM_EVERY steps.
 """
 from __future__ import annotations
 
@@ -275,6 +283,33 @@ class stepping:
 
     def __exit__(self, *exc):
         _awake.end()
+
+
+TRIM_EVERY = 500                # steps between trim_launch_caches() calls (Simulation.step)
+
+
+def launch_caches():
+    """The per-kernel launch caches (quadrants' TemplateMapper) of every kernel rankine has defined."""
+    import sys
+
+    for name, module in list(sys.modules.items()):
+        if module is None or not (name == "rankine" or name.startswith("rankine.")):
+            continue
+        for obj in list(vars(module).values()):
+            mapper = getattr(getattr(obj, "_primal", None), "mapper", None)
+            if mapper is not None and hasattr(mapper, "_mapping_cache"):
+                yield mapper
+
+
+def trim_launch_caches() -> int:
+    """Empty every kernel's launch cache (see the module's docstring); returns how many entries went."""
+    dropped = 0
+    for mapper in launch_caches():
+        dropped += len(mapper._mapping_cache)
+        mapper._mapping_cache.clear()
+        mapper._mapping_cache_tracker.clear()
+    gc.collect()                         # an entry's weak references and their callback form a cycle
+    return dropped
 
 
 def keep_awake_status() -> str:

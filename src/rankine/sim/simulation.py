@@ -94,6 +94,8 @@ class Simulation:
         with backend.stepping():
             ms = pipeline.step(self)
         total = (time.perf_counter() - t0) * 1e3
+        if self.step_count % backend.TRIM_EVERY == 0:
+            backend.trim_launch_caches()         # kernels' launch caches grow with every new float's address
         ek, ep, (lx, ly, lz) = fluid_diagnostics(self)
         src = self.sources
         st = {"step": self.step_count, "time": self.t, "dt": self.dt, "n_fluid": self.fluid.n,
