@@ -196,3 +196,31 @@ def test_s3_dam_break_energy_added_against_dissipation(model):
         # 2 % of the largest per-step dissipation (measured: 0.005 J against 2.46 J)
         assert (bad & (rest > 0)).mean() <= 0.01
         assert added[bad].max(initial=0.0) < 0.02 * rest.max()
+
+
+def _tunnel_added(budget: str) -> tuple[float, float]:
+    sim = rankine.build("tunnel_hemisphere", {"Configuration.particleRadius": 0.025,
+                                              "Materials.0.Wang et al. 2020.beta": 0.4,
+                                              "Materials.0.Wang et al. 2020.kinematicViscosity": 0.05,
+                                              "Materials.0.Wang et al. 2020.limitEnergy": budget})
+    added, bound = 0.0, 0
+    while sim.t < 1.5:
+        st = sim.step()
+        added += st["turbulence_energy"]
+        bound += st["rankine_budget_scale"] < 1.0
+    return added, bound / sim.step_count
+
+
+def test_the_energy_budget_does_not_throttle_a_driven_scene():
+    """In the tunnel the emitter pushes the fluid, so the whole fluid's net energy change is that work less
+    the loss, and a budget on it bound in 69 % of the steps and cut what R gave back by 4x (CI scale, 3 s).
+    A driven scene's "step" budget is therefore the sum of the neighbourhoods' losses; a closed scene keeps
+    the net change (the vortex box above)."""
+    from rankine.turbulence.rankine_wang2020 import driven_scene
+
+    assert driven_scene(rankine.build("tunnel_hemisphere", {"Configuration.particleRadius": 0.05}))
+    assert not driven_scene(rankine.build("dam_break", {"Configuration.particleRadius": 0.05}))
+    free, _ = _tunnel_added("none")
+    budgeted, bound = _tunnel_added("step")
+    print(f"tunnel: R added {budgeted:.3f} J with the budget ({bound:.0%} of steps bound), {free:.3f} J without")
+    assert free > 0 and budgeted >= 0.9 * free and bound < 0.1

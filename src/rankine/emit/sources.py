@@ -162,6 +162,11 @@ class Sources:
         self.domain = domain
         self.keep = None
 
+    def drives(self) -> bool:
+        """Whether fluid enters the scene or is taken out of it on purpose (emitters, sinks, a reuse box);
+        the domain's removal of strays does not count."""
+        return bool(self.emitters) or self.nbox > 0 or self.reuse_box is not None
+
     def remove(self, sim) -> int:
         f = sim.fluid
         if self.keep is None or self.keep.shape[0] < f.capacity:

@@ -34,7 +34,9 @@ of the step), on the current velocities v and the length dt of the step just sim
   R4  v_i += s delta_u_i, s in [0, 1] the largest that keeps the energy R adds within the energy budget
       (``limitEnergy``): "step" (default), the smallest loss of the whole fluid's mechanical energy over the
       last BUDGET_STEPS refinement intervals (a per-particle ledger of m |v|^2 / 2 - m g . x after each
-      refinement, summed in fixed point); "particle", each particle at most the kernel average of what its
+      refinement, summed in fixed point); in a driven scene (emitters, sinks, animated bodies) the loss is
+      the sum of the neighbourhoods' losses, max(0, kernel average of the ledger), since there the net change
+      includes the work put in; "particle", each particle at most the kernel average of what its
       neighbourhood lost; "none".
   R5  omega_prev_i = curl(v)_i of the refined velocity.
 
@@ -136,17 +138,18 @@ def _kernel_energy_lost(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.tem
 @qd.kernel
 def _kernel_lost(n: qd.i32, vol: qd.template(), m: qd.template(), nbr: PairIndex, off: qd.template(),
                  fw: PairFactor, h: qd.f32, rho0: qd.f32, ideal: qd.template(), act: qd.template(),
-                 ledger: qd.template(), e_lost: qd.template(), dw: qd.template(), cap: qd.template()):
+                 ledger: qd.template(), e_lost: qd.template(), dw: qd.template(), cap: qd.template()) -> qd.i64:
     # R1, "lost": with <a>_i = sum_j V_j K_ij a_j / sum_j V_j K_ij over i and its fluid neighbours,
     #   dw_i  = fill_i max(0, |<omega_ideal>_i| - |<omega_act>_i|) <omega_ideal>_i / |<omega_ideal>_i|,
     #   fill_i = min(1, h^2 sum_j (m_j / rho0) K_ij / SUPPORT_SUM), the share of a whole support that fluid
     #            occupies at rest volume (1 inside, about 0.85 at a free surface, 3/4 next to a wall, 0.3
     #            for a lone splash particle)
     #   cap_i = max(0, <e_lost>_i), the mechanical energy the neighbourhood lost since the last refinement
-    #           (with ``ledger`` only; 0 otherwise)
+    #           (with ``ledger`` only; 0 otherwise); returns sum_i cap_i in fixed point
     # The weight K_ij = -fw_ij = -gradW_ij . x_ij / r^2 is the list's stored gradient factor: positive,
     # falling to 0 at h like W, and read from memory instead of computed from a distance
     k0 = 96.0 / (PI * h * h * h * h * h)           # K at r = 0 (the limit of -fw, for i itself)
+    total = qd.i64(0)
     for i in range(n):
         w0 = vol[i] * k0
         si = w0 * ideal[i]
@@ -171,6 +174,8 @@ def _kernel_lost(n: qd.i32, vol: qd.template(), m: qd.template(), nbr: PairIndex
         fill = qd.min(occupied * m[i] * h * h / (rho0 * SUPPORT_SUM), 1.0)
         dw[i] = (fill * qd.max(ni - sa.norm(), 0.0) / (qd.max(ni, 1.0e-30) * norm)) * si
         cap[i] = qd.max(se / norm, 0.0)
+        total += fixed_energy(cap[i])
+    return total
 
 
 @qd.kernel
@@ -223,6 +228,13 @@ def _kernel_add_refinement(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.
         v[i] = vi + u
         e_after[i] = mechanical_energy(m[i], x[i], vi + u, g)
     return e
+
+
+def driven_scene(sim) -> bool:
+    """Whether something drives the fluid (emitters or sinks, animated bodies): then the whole fluid's net change
+    of energy is the work put in less the loss, not the loss, and the "step" budget sums the losses of the
+    neighbourhoods that lost energy instead."""
+    return (sim.sources is not None and sim.sources.drives()) or bool(sim.bodies)
 
 
 def budget_scale(p: float, q: float, budget: float) -> float:
@@ -302,19 +314,25 @@ class RankineRefinement(VorticityRestoring):
         nu = self.ideal_nu(dt)
         f, nb = sim.fluid, sim.neighbors
         self.budget = math.inf
+        driven = self.budget_mode == "step" and driven_scene(sim)
         if self.budget_mode != "none":
             lost = _kernel_energy_lost(f.n, f["x"], f["v"], f["m"], self._g(sim), f["mechanical_energy"],
                                        f["energy_lost"])
-            if self.budget_mode == "step":
-                self.losses = (self.losses + [from_fixed_energy(lost)])[-BUDGET_STEPS:]
-                self.budget = max(min(self.losses), 0.0)
+            if self.budget_mode == "step" and not driven:
+                self._budget_from(from_fixed_energy(lost))
         if self.signed:
             dissipated_vorticity(sim, dt, nu, self.eq2)
             return
         ideal_and_actual(sim, dt, nu, self.eq2, "omega_ideal", "omega_act")
-        _kernel_lost(f.n, f["V"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.fw, sim.h, sim.rho0, f["omega_ideal"],
-                     f["omega_act"], self.budget_mode == "particle", f["energy_lost"], f["delta_omega"],
-                     f["energy_cap"])
+        caps = _kernel_lost(f.n, f["V"], f["m"], nb.ff.nbr, nb.ff.span, nb.ff.fw, sim.h, sim.rho0,
+                            f["omega_ideal"], f["omega_act"], self.budget_mode == "particle" or driven,
+                            f["energy_lost"], f["delta_omega"], f["energy_cap"])
+        if driven:
+            self._budget_from(from_fixed_energy(caps))
+
+    def _budget_from(self, loss: float):
+        self.losses = (self.losses + [loss])[-BUDGET_STEPS:]
+        self.budget = max(min(self.losses), 0.0)
 
     def induced_velocity(self, sim, rc: float, capped: bool | None = None) -> float:
         """R3 + R4: delta_u from the field delta_omega with core radius rc, scaled to the energy budget and
