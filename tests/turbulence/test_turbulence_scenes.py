@@ -224,3 +224,12 @@ def test_the_energy_budget_does_not_throttle_a_driven_scene():
     budgeted, bound = _tunnel_added("step")
     print(f"tunnel: R added {budgeted:.3f} J with the budget ({bound:.0%} of steps bound), {free:.3f} J without")
     assert free > 0 and budgeted >= 0.9 * free and bound < 0.1
+
+
+def test_the_signed_form_keeps_a_budget_in_a_driven_scene():
+    # it runs no kernel average, so it has no neighbourhood losses: the whole fluid's net loss bounds it
+    sim = rankine.build("tunnel_hemisphere", {"Configuration.particleRadius": 0.05,
+                                              "Materials.0.Wang et al. 2020.deltaOmega": "signed"})
+    for _ in range(5):
+        sim.step()
+    assert np.isfinite(sim.turbulence.budget) and sim.turbulence.losses

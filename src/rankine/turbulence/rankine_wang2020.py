@@ -314,7 +314,9 @@ class RankineRefinement(VorticityRestoring):
         nu = self.ideal_nu(dt)
         f, nb = sim.fluid, sim.neighbors
         self.budget = math.inf
-        driven = self.budget_mode == "step" and driven_scene(sim)
+        # the neighbourhoods' losses come from R1's kernel average, which the signed form does not run: it keeps
+        # the whole fluid's net loss in driven scenes too
+        driven = self.budget_mode == "step" and not self.signed and driven_scene(sim)
         if self.budget_mode != "none":
             lost = _kernel_energy_lost(f.n, f["x"], f["v"], f["m"], self._g(sim), f["mechanical_energy"],
                                        f["energy_lost"])
