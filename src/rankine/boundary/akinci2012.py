@@ -18,7 +18,7 @@ import numpy as np
 import quadrants as qd
 
 from ..kernels.cubic_spline import w
-from ..neighbors.grid import UniformGrid, cell3, column, ivec3, vec3
+from ..neighbors.grid import PairFactor, PairIndex, UniformGrid, cell3, column, ivec3, vec3
 from ..particles.container import FieldSpec, ParticleSet
 
 
@@ -79,3 +79,29 @@ class Boundary:
         self.grid.build(self.n, x)
         g = self.grid
         _kernel_volume(self.n, x, self.set["group"], self.h, *g.args, g.start, g.order, g.sorted_x, self.set["volume"])
+
+
+LOAD_SCALE = 2.0 ** 24          # fixed-point units per N (and per N m) of the body loads
+
+
+@qd.kernel
+def _kernel_body_loads(n: qd.i32, x: qd.template(), m: qd.template(), nbrb: PairIndex, offb: qd.template(),
+                       fwb: PairFactor, xb: qd.template(), vol: qd.template(), rho0: qd.f32, k1: qd.template(),
+                       w1: qd.f32, k2: qd.template(), w2: qd.f32, dyn: qd.template(), center: qd.template(),
+                       out: qd.template()):
+    # [AIA+12] eq. 11: the pressure force of fluid particle i on boundary sample b is the opposite of the
+    # sample's force on the particle, F_b<-i = m_i rho0 V_b kappa_i gradW_ib (kappa = p / rho^2, the kappa
+    # applied over the step: w1 k1 + w2 k2). Summed per dynamic body d (force, and torque about the body's
+    # centre of mass) in fixed point, so the sums are the same in every run and at any thread count.
+    for i in range(n):
+        xi = x[i]
+        ki = w1 * k1[i] + w2 * k2[i]
+        for k in range(offb[i][0], offb[i][1]):
+            b = nbrb[k]
+            d = dyn[b]
+            if d >= 0:
+                f = (m[i] * rho0 * vol[b] * ki * fwb[k]) * (xi - xb[b])
+                t = (xb[b] - center[d]).cross(f)
+                for c in qd.static(range(3)):
+                    qd.atomic_add(out[6 * d + c], qd.cast(f[c] * LOAD_SCALE, qd.i64))
+                    qd.atomic_add(out[6 * d + 3 + c], qd.cast(t[c] * LOAD_SCALE, qd.i64))

@@ -1,4 +1,5 @@
-"""Kinematic (animated) rigid bodies: a declared motion moves a body's boundary samples.
+"""Kinematic (animated) rigid bodies: a declared motion moves a body's boundary samples (and, through
+``KinematicBodies.dynamic``, the dynamic bodies of boundary/dynamic.py are posed and output with them).
 
 A body's motion is a list of phases (scene key ``animation``). Each phase moves the body rigidly
 about its ``center``, a point fixed in the body (default: the body's translation):
@@ -193,24 +194,45 @@ class KinematicBodies:
         self.meshes = meshes
         self.placements = list(placements or [])
         self.max_speed = 0.0
-        if bodies:
+        self.dynamic = None                          # the dynamic bodies (boundary/dynamic.py), set by build
+        if boundary.n:
             b = boundary.set
             b.set_numpy("x0", b.numpy("x"))         # rest positions (the pose at t = 0 is the identity)
 
     def __bool__(self) -> bool:
-        return bool(self.bodies)
+        return bool(self.bodies) or self.dynamic is not None
 
-    def move(self, time: float):
-        """Place every animated body's samples at ``time`` with their velocities; rebuild the grid."""
-        if not self.bodies:
-            return
+    def _pose(self, time: float):
         b = self.boundary.set
         for _, start, count, motion in self.bodies:
             p = motion.pose(time)
             _kernel_move(start, count, b["x0"], mat3(p.R.tolist()), vec3(*p.t), vec3(*p.c), vec3(*p.u),
                          vec3(*p.w), b["x"], b["v"])
+
+    def _rebuild(self):
+        b = self.boundary.set
         self.boundary.grid.build(self.boundary.n, b["x"])
         self.max_speed = float(_kernel_max_speed(self.boundary.n, b["v"]))
+
+    def move(self, time: float):
+        """Place every animated body's samples at ``time`` with their velocities (dynamic bodies where
+        they are); rebuild the grid."""
+        if not self:
+            return
+        self._pose(time)
+        if self.dynamic is not None:
+            self.dynamic.place()
+        self._rebuild()
+
+    def advance(self, sim, time: float):
+        """The step's body motion: animated bodies to their pose at ``time`` (= t + dt), dynamic bodies
+        advanced by MuJoCo under the fluid's loads of this step; then the grid."""
+        if not self:
+            return
+        self._pose(time)
+        if self.dynamic is not None:
+            self.dynamic.advance(sim)
+        self._rebuild()
 
     def body_states(self, time: float) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
         """For every body of the scene (RigidBodies order): its reference point [m], orientation as a unit
@@ -224,6 +246,8 @@ class KinematicBodies:
             p = motion.pose(time)
             x = p.apply(np.asarray(c0, float))
             out[i] = (x, quaternion(p.R @ R0), p.velocity(x), np.asarray(p.w, float))
+        for i in (self.dynamic.dynamic if self.dynamic is not None else ()):
+            out[i] = self.dynamic.state_of(i)
         return out
 
     def posed_meshes(self, time: float):
@@ -232,4 +256,6 @@ class KinematicBodies:
         for i, _, _, motion in self.bodies:
             v, f = self.meshes[i]
             out[i] = (motion.pose(time).apply(v), f)
+        for i in (self.dynamic.dynamic if self.dynamic is not None else ()):
+            out[i] = self.dynamic.posed_mesh(i)
         return out

@@ -190,6 +190,7 @@ class DFSPH(PressureSolver):
                        nb.fb.span, nb.fb.fw, sim.rho0, f["alpha"])
         self.stats["divergence_iterations"] = 0
         self.stats["divergence_error"] = 0.0
+        self.dt_divergence = sim.dt          # the divergence solve runs before the step's dt is chosen
         if not self.p.enableDivergenceSolver or f.n == 0:
             return
         # maxErrorV % of rho0 / dt on D rho/Dt is maxErrorV % of rho0 on e = dt D rho/Dt
@@ -197,6 +198,11 @@ class DFSPH(PressureSolver):
                                    1, self.p.maxIterationsV)
         self.stats["divergence_iterations"] = it
         self.stats["divergence_error"] = 100.0 * avg / sim.rho0
+
+    def applied_kappa(self, sim) -> tuple:
+        # the divergence solve applied kappa^v over the last step's dt, the density solve kappa over this one's
+        f = sim.fluid
+        return f["kappa_density"], 1.0, f["kappa_divergence"], getattr(self, "dt_divergence", sim.dt) / sim.dt
 
     def solve(self, sim):
         f = sim.fluid

@@ -281,7 +281,7 @@ def boundary_geometry(loaded: LoadedScene, r: float, budget: MemoryBudget | None
                                    "or enlarge the body)")
         pts.append(p)
         body.append(np.full(len(p), i))
-        group.append(np.full(len(p), i + 1 if rb.animated else 0))
+        group.append(np.full(len(p), i + 1 if rb.animated or rb.isDynamic else 0))
         meshes.append((v, f))
     if not pts:
         return np.zeros((0, 3)), np.zeros(0, int), np.zeros(0, int), meshes
@@ -330,6 +330,8 @@ def bodies_and_sources(loaded: LoadedScene, boundary, body_of, meshes, domain, c
     placements = [(np.asarray(rb.translation, float), rotation_matrix(rb.rotationAxis, rb.rotationAngle))
                   for rb in scene.RigidBodies]
     bodies = KinematicBodies(boundary, moving, meshes, placements)
+    if any(rb.isDynamic for rb in scene.RigidBodies):
+        bodies.dynamic = dynamic_bodies(loaded, boundary, body_of, meshes, {i: m for i, _, _, m in moving})
     bodies.move(0.0)
     h = 4.0 * cfg.particleRadius
     emitters = []
@@ -341,6 +343,37 @@ def bodies_and_sources(loaded: LoadedScene, boundary, body_of, meshes, domain, c
     reuse = (material.emitterBoxMin, material.emitterBoxMax) if material.emitterReuseParticles else None
     sources = Sources(emitters, scene.Sinks, reuse, domain, capacity)
     return bodies, sources
+
+
+def dynamic_bodies(loaded: LoadedScene, boundary, body_of, meshes, motions):
+    """The scene's dynamic bodies, their joints and motors, as a MuJoCo model (boundary/dynamic.py)."""
+    try:
+        import mujoco  # noqa: F401
+    except ImportError:
+        raise SceneError(f"{loaded.source}: RigidBodies: dynamic bodies need the 'mujoco' package, which is not "
+                         "installed (pip install mujoco)") from None
+    from ..boundary.dynamic import BodyModelError, DynamicBodies
+    from .load import body_index
+
+    scene = loaded.scene
+    for i, rb in enumerate(scene.RigidBodies):
+        if rb.isDynamic and not _watertight(*meshes[i]):
+            raise SceneError(f"{loaded.source}: RigidBodies.{i}.isDynamic: the mesh is not closed (watertight), so "
+                             "the body has no volume, mass or inertia; close it")
+        if rb.isDynamic and not np.any(body_of == i):
+            raise SceneError(f"{loaded.source}: RigidBodies.{i}.isDynamic: the body got no boundary samples, so the "
+                             "fluid cannot move it (lower particleRadius or enlarge the body)")
+    joints = [(block, k, j, body_index(scene, j.bodyID1), body_index(scene, j.bodyID2))
+              for block, k, j in scene.joints()]
+    viscous = [f"Materials.{k}" for k, m in enumerate(scene.Materials) if m.viscosityBoundary > 0 or m.xsphBoundary > 0]
+    if viscous:
+        loaded.warnings.append(f"{', '.join(viscous)}: viscosityBoundary / xsphBoundary act on the fluid near the "
+                               "dynamic bodies, but only the pressure's reaction is given to the bodies (no viscous "
+                               "drag on them)")
+    try:
+        return DynamicBodies(loaded, boundary, body_of, meshes, motions, scene.Configuration.particleRadius, joints)
+    except BodyModelError as exc:
+        raise SceneError(str(exc)) from None
 
 
 def default_domain(x, bx, r: float, gravity):

@@ -16,7 +16,7 @@ from typing import Any, Iterable
 from pydantic import ValidationError
 
 from . import splishsplash as spl
-from .schema import Scene
+from .schema import JOINT_BLOCKS, Scene
 
 
 class SceneError(ValueError):
@@ -32,8 +32,8 @@ KNOWN_IGNORED = {
                       "enableAsyncExport", "enableObjectSplitting", "sim2D"},
     "Materials": {"colorMapType", "colorField", "renderMinValue", "renderMaxValue", "vorticity", "viscosityOmega",
                   "inertiaInverse", "kinematicViscosity", "kinetmaticViscosity"},
-    "RigidBodies": {"color", "mapThickness", "mapResolution", "samplingMode", "friction", "restitution",
-                    "density", "id", "invertSDF", "isStatic"},
+    "RigidBodies": {"color", "mapThickness", "mapResolution", "samplingMode", "invertSDF", "isStatic",
+                    "collisionObjectType", "collisionObjectScale", "testMesh", "particleFile"},
     "FluidBlocks": {"visMesh", "mode"},
     "FluidModels": {"visMesh", "mode", "resolutionSDF", "denseMode"},
     "Emitters": {"useBoundary"},
@@ -248,6 +248,49 @@ def _unknown_keys(model, path: str, section: str, out: list[str], no_effect: lis
                 _unknown_keys(item, sub if i is None else f"{sub}.{i}", name, out, no_effect)
 
 
+# SPlisHSPlasH joint and spring blocks rankine does not model: refused, never run without them
+REFUSED_JOINTS = ("RigidBodyParticleBallJoints", "RigidBodySprings", "DistanceJoints", "DamperJoints", "SpringJoints")
+
+
+def body_index(scene: Scene, ref) -> int | None:
+    """The RigidBodies index a joint's bodyID names: the body with that ``id``, or (no body has an id) the
+    index itself."""
+    ids = [rb.id for rb in scene.RigidBodies]
+    if any(i is not None for i in ids):
+        hits = [k for k, i in enumerate(ids) if i is not None and str(i) == str(ref)]
+        return hits[0] if hits else None
+    return int(ref) if isinstance(ref, int) and 0 <= ref < len(ids) else None
+
+
+def _bodies_and_joints(scene: Scene, source: str, warnings: list[str]):
+    """Dynamic bodies and joints: what cannot run is refused; keys that do nothing are named."""
+    for name in REFUSED_JOINTS:
+        if (scene.model_extra or {}).get(name):
+            raise SceneError(f"{source}: {name}: not supported (supported joints: {', '.join(JOINT_BLOCKS)})")
+    for i, rb in enumerate(scene.RigidBodies):
+        if rb.isDynamic and rb.animated:
+            raise SceneError(f"{source}: RigidBodies.{i}: a body is either dynamic (isDynamic, moved by the fluid) "
+                             "or animated (animation), not both")
+        if rb.isDynamic and (rb.isWall or rb.mapInvert):
+            raise SceneError(f"{source}: RigidBodies.{i}.isDynamic: a wall (isWall / mapInvert: the fluid inside it) "
+                             "cannot be dynamic")
+    for block, k, j in scene.joints():
+        for key in ("bodyID1", "bodyID2"):
+            if body_index(scene, getattr(j, key)) is None:
+                raise SceneError(f"{source}: {block}.{k}.{key}: no RigidBodies entry has id {getattr(j, key)!r}")
+        if body_index(scene, j.bodyID1) == body_index(scene, j.bodyID2):
+            raise SceneError(f"{source}: {block}.{k}: bodyID1 and bodyID2 name the same body")
+    dynamic = any(rb.isDynamic for rb in scene.RigidBodies)
+    idle = []
+    for i, rb in enumerate(scene.RigidBodies):
+        keys = () if rb.isDynamic else ("density", "velocity", "angularVelocity")
+        keys += () if dynamic else ("friction", "restitution")
+        idle += [f"RigidBodies.{i}.{key}" for key in keys if key in rb.model_fields_set]
+    if idle:
+        warnings.append("keys without effect (only dynamic bodies have a mass, a velocity and contacts; friction and "
+                        "restitution act in contacts with dynamic bodies): " + ", ".join(idle))
+
+
 def _unsupported(scene: Scene, source: str, warnings: list[str]):
     from .. import pressure, registry  # noqa: F401  (importing pressure registers the solvers)
     from ..pressure.wcsph_becker2007 import sound_speed
@@ -271,9 +314,7 @@ def _unsupported(scene: Scene, source: str, warnings: list[str]):
                             "(use cflMethod 1, which accounts for c)")
     if scene.AnimationFields:
         raise SceneError(f"{source}: AnimationFields: not supported (use Emitters, or an animated RigidBody)")
-    if scene.TargetVelocityMotorHingeJoints:
-        raise SceneError(f"{source}: TargetVelocityMotorHingeJoints: motors drive dynamic bodies, which are not "
-                         "supported; give the body an 'animation' with a 'twist' phase at the motor's speed instead")
+    _bodies_and_joints(scene, source, warnings)
     for i, m in enumerate(scene.Materials):
         for key in METHOD_KEYS:
             name = getattr(m, key)
@@ -290,9 +331,6 @@ def _unsupported(scene: Scene, source: str, warnings: list[str]):
         if b.denseMode != 0:
             warnings.append(f"FluidBlocks.{i}.denseMode {b.denseMode} is sampled as the regular lattice (0)")
     for i, rb in enumerate(scene.RigidBodies):
-        if rb.isDynamic:
-            raise SceneError(f"{source}: RigidBodies.{i}.isDynamic: dynamic (two-way coupled) rigid "
-                             "bodies are not supported")
         if rb.isAnimated and rb.animation is None:
             warnings.append(f"RigidBodies.{i}.isAnimated: no 'animation' block; SPlisHSPlasH moves such bodies from a "
                             "script, which rankine does not run, so the body stays where it is (add an 'animation')")

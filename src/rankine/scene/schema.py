@@ -59,6 +59,9 @@ class ConfigBlock(_Block):
     cflFactor: float = Field(0.5, gt=0)
     cflMinTimeStepSize: float = Field(0.0001, ge=1e-7, description="[s]")
     cflMaxTimeStepSize: float = Field(0.005, gt=0, description="[s]")
+    bodyTimeStepSize: float = Field(0.001, gt=0, description=(
+        "rankine key: the longest sub-step [s] of the dynamic rigid bodies (MuJoCo); each fluid step is split into "
+        "ceil(dt / bodyTimeStepSize) equal body sub-steps"))
     stopAt: float = Field(-1.0, description="simulated end time [s]; -1 = until told (--until/--steps)")
     dataExportFPS: float = Field(25.0, gt=0, description="frames per simulated second")
     particleAttributes: str = Field("velocity;density", description="';'-separated arrays for BGEO/PLY (vtu has all)")
@@ -342,6 +345,7 @@ SHAPES = ("box", "sphere", "hemisphere", "cylinder", "propeller")
 
 
 class RigidBody(_Block):
+    id: int | str | None = Field(None, description="name that joints' bodyID1 / bodyID2 refer to")
     geometryFile: str | None = Field(None, description="OBJ/PLY/STL path, relative to the scene file")
     shape: Literal[SHAPES] | None = Field(None, description=(
         "rankine key, instead of geometryFile: 'box' [-0.5,0.5]^3; 'sphere' radius 1; 'hemisphere' radius 1, flat "
@@ -358,7 +362,15 @@ class RigidBody(_Block):
     rotationAxis: Vec3 = Field(default_factory=lambda: [1.0, 0.0, 0.0])
     rotationAngle: float = Field(0.0, description="[rad]")
     scale: Vec3 = Field(default_factory=lambda: [1.0, 1.0, 1.0])
-    isDynamic: bool = False
+    isDynamic: bool = Field(False, description=(
+        "two-way coupled: the fluid's pressure moves the body (MuJoCo does its dynamics and contacts)"))
+    density: float = Field(1000.0, gt=0, description="[kg/m^3], with the closed mesh the mass and inertia (dynamic)")
+    friction: float = Field(0.2, ge=0, description="Coulomb friction coefficient of the body's contacts")
+    restitution: float = Field(0.6, ge=0, le=1, description="rebound speed ratio of the body's contacts")
+    velocity: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description=(
+        "initial velocity of the centre of mass [m/s] (dynamic)"))
+    angularVelocity: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description=(
+        "initial angular velocity [rad/s] (dynamic)"))
     isAnimated: bool = False
     isWall: bool = False
     mapInvert: bool = False
@@ -429,6 +441,34 @@ class FluidModel(_Block):
     invert: bool = Field(False, description="fill the outside of the mesh within its bounding box")
 
 
+class Joint(_Block):
+    """SPlisHSPlasH joint between two rigid bodies (``bodyID1``, ``bodyID2``: RigidBodies ``id`` values, or
+    indices when the bodies have no id); position and axes in world coordinates at t = 0."""
+    bodyID1: int | str
+    bodyID2: int | str
+    position: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="joint point [m]")
+    axis: Vec3 = Field(default_factory=lambda: [1.0, 0.0, 0.0], description="hinge or slider axis")
+    axis1: Vec3 = Field(default_factory=lambda: [1.0, 0.0, 0.0], description="universal joint: first axis")
+    axis2: Vec3 = Field(default_factory=lambda: [0.0, 1.0, 0.0], description="universal joint: second axis")
+    target: float = Field(0.0, description=(
+        "motors: target angular velocity [rad/s], angle [rad], velocity [m/s] or position [m] of body1 relative "
+        "to body2"))
+    targetSequence: list[float] = Field(default_factory=list, description=(
+        "motors: [t0, target0, t1, target1, ...], linear in between (overrides target)"))
+    repeatSequence: bool = Field(False, description="repeat targetSequence with period t_last - t0")
+
+    @model_validator(mode="after")
+    def _seq(self):
+        seq = self.targetSequence
+        if seq and (len(seq) % 2 or any(b <= a for a, b in zip(seq[0:-2:2], seq[2::2]))):
+            raise ValueError("targetSequence must be pairs [time, target, ...] with increasing times")
+        return self
+
+
+JOINT_BLOCKS = ("BallJoints", "HingeJoints", "UniversalJoints", "SliderJoints", "TargetVelocityMotorHingeJoints",
+                "TargetAngleMotorHingeJoints", "TargetVelocityMotorSliderJoints", "TargetPositionMotorSliderJoints")
+
+
 class Scene(_Block):
     Configuration: ConfigBlock = Field(default_factory=ConfigBlock)
     Materials: list[Material] = Field(default_factory=list)
@@ -438,7 +478,18 @@ class Scene(_Block):
     Emitters: list[EmitterBlock] = Field(default_factory=list)
     Sinks: list[SinkBlock] = Field(default_factory=list, description="rankine key: removal boxes")
     AnimationFields: list[dict] = Field(default_factory=list)
-    TargetVelocityMotorHingeJoints: list[dict] = Field(default_factory=list)
+    BallJoints: list[Joint] = Field(default_factory=list)
+    HingeJoints: list[Joint] = Field(default_factory=list)
+    UniversalJoints: list[Joint] = Field(default_factory=list)
+    SliderJoints: list[Joint] = Field(default_factory=list)
+    TargetVelocityMotorHingeJoints: list[Joint] = Field(default_factory=list)
+    TargetAngleMotorHingeJoints: list[Joint] = Field(default_factory=list)
+    TargetVelocityMotorSliderJoints: list[Joint] = Field(default_factory=list)
+    TargetPositionMotorSliderJoints: list[Joint] = Field(default_factory=list)
+
+    def joints(self):
+        """Every joint: (block name, index in the block, joint)."""
+        return [(name, k, j) for name in JOINT_BLOCKS for k, j in enumerate(getattr(self, name))]
 
     def fluid_id(self) -> str:
         """The id of the (single) fluid phase: of the first FluidBlock, FluidModel or Emitter."""

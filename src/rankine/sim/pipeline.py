@@ -3,8 +3,10 @@
   neighbours (whose walks also sum the densities) -> pressure.pre_forces (DFSPH: divergence solve) ->
   non-pressure stages (sim/stage.py: gravity first, then the scene's models in order; each writes
   acceleration, velocity or nothing) ->
-  time step (CFL) -> predict velocity (v += dt a) -> pressure.solve -> advect (x += dt v) ->
-  bodies (animated bodies to their pose at t + dt) -> emit (sinks remove, emitters add) -> time
+  time step (CFL) -> predict velocity (v += dt a) -> pressure.solve ->
+  bodies (animated bodies to their pose at t + dt; dynamic bodies take the pressure's reaction, summed at
+  this step's positions, and MuJoCo advances them to t + dt) -> advect (x += dt v) ->
+  emit (sinks remove, emitters add) -> time
 
 Every stage is timed by name; the timings go into the step's stats as ``ms_<stage>``.
 """
@@ -17,8 +19,8 @@ from .timestep import _kernel_advect, _kernel_predict
 
 
 def stage_names(sim) -> list[str]:
-    return ["neighbors", "pre_forces", *[s.name for s in sim.stages], "timestep", "pressure", "advect",
-            "bodies", "emit"]
+    return ["neighbors", "pre_forces", *[s.name for s in sim.stages], "timestep", "pressure", "bodies", "advect",
+            "emit"]
 
 
 class _Timer:
@@ -58,10 +60,10 @@ def step(sim) -> dict:
         _kernel_predict(f.n, f["v"], f["a"], sim.dt, backend.serial(f.n))
     with timer("pressure"):
         sim.solver.solve(sim)
+    with timer("bodies"):
+        sim.bodies.advance(sim, sim.t + sim.dt)
     with timer("advect"):
         _kernel_advect(f.n, f["x"], f["v"], sim.dt, backend.serial(f.n))
-    with timer("bodies"):
-        sim.bodies.move(sim.t + sim.dt)
     with timer("emit"):
         if sim.sources is not None:
             sim.sources.apply(sim, sim.t + sim.dt)

@@ -168,15 +168,17 @@ class Simulation:
     # -- state (checkpoints) -------------------------------------------------------------------
     def state(self) -> tuple[dict[str, np.ndarray], dict]:
         """Everything the next step depends on: every persistent fluid field (in internal order)
-        and the scalars of the run, its emitters and its stability monitor. The boundary is not
-        stored: static samples are rebuilt by build(), animated ones are posed in closed form at t."""
+        and the scalars of the run, its emitters, its stability monitor and MuJoCo's state of the dynamic bodies.
+        The boundary is not stored: static samples are rebuilt by build(), animated ones are posed in closed
+        form at t, dynamic ones from their bodies' state."""
         arrays = {f"fluid.{k}": a for k, a in self.fluid.state().items()}
         meta = {"t": self.t, "dt": self.dt, "step_count": self.step_count, "next_id": self.next_id,
                 "pressure_iterations": int(self.solver.stats.get("pressure_iterations", 0)),
                 "n_fluid": self.fluid.n, "n_boundary": self.boundary.n, "sort_steps": self.neighbors.steps,
                 "sources": self.sources.state() if self.sources is not None else None,
                 "monitor": self.monitor.state() if self.monitor is not None else None,
-                "turbulence": self.turbulence.state() if self.turbulence is not None else None}
+                "turbulence": self.turbulence.state() if self.turbulence is not None else None,
+                "bodies": self.bodies.dynamic.state() if self.bodies.dynamic is not None else None}
         return arrays, meta
 
     def load_state(self, arrays: dict[str, np.ndarray], meta: dict) -> None:
@@ -206,6 +208,10 @@ class Simulation:
         self.monitor = StabilityMonitor.from_state(self, self.config, meta["monitor"]) if meta["monitor"] else None
         if self.turbulence is not None:
             self.turbulence.load_state(meta.get("turbulence") or {})
+        if self.bodies.dynamic is not None:
+            if not meta.get("bodies"):
+                raise ValueError("the checkpoint has no rigid-body state, and this scene has dynamic bodies")
+            self.bodies.dynamic.load_state(meta["bodies"])
         self.bodies.move(self.t)
 
     def pair_args(self) -> tuple:

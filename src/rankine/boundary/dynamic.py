@@ -1,0 +1,394 @@
+"""Dynamic rigid bodies, coupled both ways with the fluid; their dynamics, contacts, joints and motors by MuJoCo.
+
+Coupling [AIA+12]: a dynamic body is sampled like any obstacle (its own volume group, volumes computed once
+at rest). Each step, after the pressure solve, the reaction of the pressure every fluid particle got from
+the body's samples is summed into a force and a torque about the body's centre of mass (fixed point:
+``akinci2012._kernel_body_loads``). MuJoCo [TET12] then advances the bodies over the fluid step dt with
+those loads held constant, in n = ceil(dt / bodyTimeStepSize) equal sub-steps (gravity, contacts, joints and
+actuators inside MuJoCo); the body's samples are placed at the new pose with its rigid velocity
+v = u + w x (x - c), which the fluid's next step sees. The coupling is explicit: the fluid of step k sees
+the bodies of step k, the bodies of step k + 1 the loads of step k (as in [AIA+12] and SPlisHSPlasH).
+
+Body model, all from the scene (SI units):
+* mass and inertia from the closed mesh and ``density`` [kg/m^3] (MuJoCo's exact mesh inertia);
+* collision shape: the mesh's convex hull (MuJoCo collides convex shapes; a concave body collides as its
+  hull, so a torus behaves as a disc in contacts; the fluid always sees the true surface);
+* walls (``isWall`` / ``mapInvert``: the fluid inside) collide as one thin prism per triangle, extruded
+  WALL_THICKNESS_RADII r outward (into the solid), so a body inside a box container rests on its floor;
+  static obstacles and animated bodies (MuJoCo mocap bodies, posed every sub-step) as their convex hull;
+* contacts: Coulomb friction ``friction`` (MuJoCo takes the larger of the two bodies'), and a contact
+  spring-damper per unit mass, k = omega^2 and b = 2 zeta omega with omega = pi / (CONTACT_SUBSTEPS x
+  bodyTimeStepSize) (a contact lasts about CONTACT_SUBSTEPS sub-steps) and zeta from ``restitution`` e as
+  for a damped oscillator, zeta = -ln e / sqrt(pi^2 + ln^2 e). Measured (two spheres, no gravity): rebound
+  ratios within 3 % of e for e >= 0.5; below, contacts separate a little faster than e says (e = 0.2 gives
+  0.26, e = 0 gives 0.06).
+
+Joints (SPlisHSPlasH's scene blocks; ``bodyID1`` / ``bodyID2`` are RigidBodies ``id`` values, or indices when
+the bodies have no ids; ``position`` and ``axis`` in world coordinates at t = 0): BallJoints, HingeJoints,
+UniversalJoints (``axis1``, ``axis2``), SliderJoints, and the motors TargetVelocityMotorHingeJoints,
+TargetAngleMotorHingeJoints, TargetVelocityMotorSliderJoints, TargetPositionMotorSliderJoints with ``target``
+or ``targetSequence`` [t0, v0, t1, v1, ...] (linear between the points; ``repeatSequence`` repeats it with
+period t_last - t0). A joint's value is body1's motion relative to body2 (the angle from the start, the
+angular velocity about ``axis``). Joints form MuJoCo's kinematic tree: the dynamic body of a joint to a
+static body hangs from the world; of two dynamic bodies, body1 hangs from body2. Joint loops and joints to
+animated bodies are refused. Motors are MuJoCo actuators: velocity motors a velocity servo of gain
+kv = M / bodyTimeStepSize (M the joint's inertia; implicit in MuJoCo's implicitfast integrator, so it
+reaches the target within about a sub-step and holds it against a load L to L / kv), angle and position
+motors a critically damped servo with omega = MOTOR_OMEGA / bodyTimeStepSize.
+
+Checkpoints hold MuJoCo's full integration state (mj_getState), so a resumed run continues bit for bit.
+
+[AIA+12] N. Akinci, M. Ihmsen, G. Akinci, B. Solenthaler, M. Teschner, "Versatile rigid-fluid coupling for
+         incompressible SPH", ACM TOG 31(4), 2012.
+[TET12]  E. Todorov, T. Erez, Y. Tassa, "MuJoCo: a physics engine for model-based control", IROS 2012.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import quadrants as qd
+
+from .. import backend
+from .akinci2012 import LOAD_SCALE, _kernel_body_loads
+from .rigid import _kernel_move, mat3, quaternion, vec3
+
+WALL_THICKNESS_RADII = 10.0     # walls' collision prisms: this many particle radii thick
+CONTACT_SUBSTEPS = 10           # a contact lasts about this many body sub-steps
+MOTOR_OMEGA = 0.1               # angle / position servos: natural frequency x bodyTimeStepSize
+
+JOINT_KINDS = {                 # scene block -> (MuJoCo joint type, motor: None, "velocity" or "position")
+    "BallJoints": ("ball", None),
+    "HingeJoints": ("hinge", None),
+    "UniversalJoints": ("universal", None),
+    "SliderJoints": ("slide", None),
+    "TargetVelocityMotorHingeJoints": ("hinge", "velocity"),
+    "TargetAngleMotorHingeJoints": ("hinge", "position"),
+    "TargetVelocityMotorSliderJoints": ("slide", "velocity"),
+    "TargetPositionMotorSliderJoints": ("slide", "position"),
+}
+
+
+class BodyModelError(ValueError):
+    """A body or joint setup that MuJoCo cannot be given (the message names the scene key)."""
+
+
+def restitution_damping(e: float) -> float:
+    """The damping ratio zeta of a linear spring-damper whose rebound speed ratio is e."""
+    e = min(max(float(e), 0.0), 1.0)
+    if e <= 0.0:
+        return 1.0
+    ln = -math.log(e)
+    return ln / math.sqrt(math.pi ** 2 + ln * ln)
+
+
+def target_at(joint, t: float) -> float:
+    """A motor's target at time t: ``target``, or ``targetSequence`` interpolated (and repeated)."""
+    seq = joint.targetSequence
+    if not seq:
+        return float(joint.target)
+    ts, vs = np.asarray(seq[0::2], float), np.asarray(seq[1::2], float)
+    if joint.repeatSequence and len(ts) > 1 and ts[-1] > ts[0]:
+        t = ts[0] + (t - ts[0]) % (ts[-1] - ts[0])
+    return float(np.interp(t, ts, vs))
+
+
+def _fmt(a) -> str:
+    return " ".join(repr(float(c)) for c in np.ravel(a))
+
+
+def _mat_quat(R) -> str:
+    return _fmt(quaternion(R))
+
+
+def _prisms(v, f, thickness: float, outward: bool):
+    """One convex prism per triangle: the triangle and its copy moved ``thickness`` along its normal
+    (outward for a closed mesh's outer side), as (6 x 3) vertex arrays; degenerate triangles are skipped."""
+    tri = v[f]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    area2 = np.linalg.norm(n, axis=1)
+    keep = area2 > 1e-12 * max(float(area2.max(initial=0.0)), 1e-30)
+    n = n[keep] / area2[keep, None]
+    tri = tri[keep]
+    d = (1.0 if outward else -1.0) * thickness * n
+    return [np.concatenate([t, t + dk[None]]) for t, dk in zip(tri, d)]
+
+
+class DynamicBodies:
+    """The dynamic RigidBodies of a scene: their MuJoCo model and data, sample ranges and loads."""
+
+    def __init__(self, loaded, boundary, body_of, meshes, motions: dict, r: float, joints: list):
+        """body_of: every boundary sample's RigidBodies index; meshes: every body's placed triangles;
+        motions: RigidBodies index -> Motion of the animated bodies; joints: (block name, index in it, joint,
+        RigidBodies index of bodyID1, of bodyID2)."""
+        import mujoco
+        self.mj = mujoco
+        scene = loaded.scene
+        self.scene_bodies = scene.RigidBodies
+        self.source = loaded.source
+        self.boundary = boundary
+        self.motions = motions
+        self.max_substep = float(scene.Configuration.bodyTimeStepSize)
+        self.dynamic = [i for i, rb in enumerate(scene.RigidBodies) if rb.isDynamic]
+        self.ranges = {}
+        for i in self.dynamic:
+            idx = np.nonzero(body_of == i)[0]
+            self.ranges[i] = (int(idx[0]), len(idx)) if len(idx) else (0, 0)
+        self.rest = {i: meshes[i] for i in self.dynamic}
+        self.joints = joints
+        self._actuators: list[str] = []
+        self.motors: list = []                  # (joint, "velocity" or "position", MuJoCo joint name)
+        self.mocap_center: dict = {}            # animated body -> its mesh centre at t = 0 (the mocap origin)
+        xml = self._mjcf(scene, meshes, r)
+        try:
+            self.model = mujoco.MjModel.from_xml_string(xml)
+        except ValueError as exc:
+            raise BodyModelError(f"{loaded.source}: RigidBodies: MuJoCo cannot build the bodies ({exc})") from None
+        self.data = mujoco.MjData(self.model)
+        m, d = self.model, self.data
+        self.bid = {i: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"body{i}") for i in self.dynamic}
+        self.mocap = {i: int(m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"body{i}")])
+                      for i in motions}
+        mujoco.mj_forward(m, d)
+        self._servo_gains()
+        self.pose0 = {i: (d.xpos[self.bid[i]].copy(), d.xmat[self.bid[i]].reshape(3, 3).copy()) for i in self.dynamic}
+        for i in self.dynamic:          # a free body's initial velocity: of its centre of mass, and its spin
+            bid, rb = self.bid[i], scene.RigidBodies[i]
+            jid = m.body_jntadr[bid]
+            if jid >= 0 and m.jnt_type[jid] == mujoco.mjtJoint.mjJNT_FREE:
+                q = m.jnt_dofadr[jid]
+                w = np.asarray(rb.angularVelocity, float)
+                d.qvel[q:q + 3] = np.asarray(rb.velocity, float) - np.cross(w, d.xipos[bid] - d.xpos[bid])
+                d.qvel[q + 3:q + 6] = d.xmat[bid].reshape(3, 3).T @ w          # MuJoCo: in the body's frame
+        mujoco.mj_forward(m, d)
+        nd = len(self.dynamic)
+        b = boundary.set
+        dyn = np.full(boundary.n, -1, np.int32)
+        for k, i in enumerate(self.dynamic):
+            s, c = self.ranges[i]
+            dyn[s:s + c] = k
+        self.dyn = backend.field(qd.i32, max(boundary.n, 1), self)
+        self.dyn.from_numpy(np.concatenate([dyn, np.full(max(boundary.n, 1) - boundary.n, -1, np.int32)]))
+        self.centers = backend.field(qd.f32, max(nd, 1), self, dim=3)
+        self.loads = backend.field(qd.i64, 6 * max(nd, 1), self)
+        self.x_rest = b.numpy("x0") if boundary.n else np.zeros((0, 3))
+        self.last_loads = np.zeros((nd, 6))
+        self.place()
+
+    # -- the MuJoCo model ----------------------------------------------------------------------------
+    def _mjcf(self, scene, meshes, r: float) -> str:
+        bodies = scene.RigidBodies
+        cfg = scene.Configuration
+        k_ref = math.pi / (CONTACT_SUBSTEPS * self.max_substep)
+        assets, world = [], []
+
+        def contact(rb) -> str:
+            z = restitution_damping(rb.restitution)
+            return (f'friction="{rb.friction!r} 0.005 0.0001" solref="{-k_ref * k_ref!r} {-2 * z * k_ref!r}"')
+
+        for i, rb in enumerate(bodies):
+            v, f = meshes[i]
+            if rb.isDynamic:
+                continue
+            if i in self.motions:                 # animated: a mocap body, posed every sub-step
+                assets.append(f'<mesh name="mesh{i}" vertex="{_fmt(v - v.mean(axis=0))}"/>')
+                world.append(f'<body name="body{i}" mocap="true" pos="{_fmt(v.mean(axis=0))}">'
+                             f'<geom type="mesh" mesh="mesh{i}" {contact(rb)}/></body>')
+                self.mocap_center[i] = v.mean(axis=0)
+            elif rb.isWall or rb.mapInvert:
+                for k, p in enumerate(_prisms(v, f, WALL_THICKNESS_RADII * r, _outward(v, f))):
+                    assets.append(f'<mesh name="wall{i}_{k}" vertex="{_fmt(p)}"/>')
+                    world.append(f'<geom type="mesh" mesh="wall{i}_{k}" {contact(rb)}/>')
+            else:
+                assets.append(f'<mesh name="mesh{i}" vertex="{_fmt(v)}"/>')
+                world.append(f'<geom type="mesh" mesh="mesh{i}" {contact(rb)}/>')
+        parent, joint_of = self._tree(bodies)
+
+        def body_xml(i: int, R_parent, p_parent) -> str:
+            rb = bodies[i]
+            v, f = meshes[i]
+            R, p = _rotation(rb), np.asarray(rb.translation, float)
+            local = (v - p) @ R                          # the mesh in the body's frame
+            assets.append(f'<mesh name="mesh{i}" vertex="{_fmt(local)}" face="{" ".join(str(int(c)) for c in np.ravel(f))}" inertia="exact"/>')
+            pos = R_parent.T @ (p - p_parent)
+            xml = [f'<body name="body{i}" pos="{_fmt(pos)}" quat="{_mat_quat(R_parent.T @ R)}">']
+            if i in joint_of:
+                xml += self._joint_xml(i, joint_of[i], R, p)
+            else:
+                xml.append(f'<freejoint name="free{i}"/>')
+            xml.append(f'<geom type="mesh" mesh="mesh{i}" density="{rb.density!r}" {contact(rb)}/>')
+            xml += [body_xml(c, R, p) for c in self.dynamic if parent.get(c) == i]
+            xml.append("</body>")
+            return "\n".join(xml)
+
+        for i in self.dynamic:
+            if parent.get(i) is None:
+                world.append(body_xml(i, np.eye(3), np.zeros(3)))
+        act = "\n".join(self._actuators)
+        g = _fmt(cfg.gravitation)
+        return (f'<mujoco><compiler angle="radian"/><option timestep="{self.max_substep!r}" gravity="{g}" '
+                f'integrator="implicitfast" cone="elliptic"/>\n<asset>{"".join(assets)}</asset>\n'
+                f'<worldbody>\n{chr(10).join(world)}\n</worldbody>\n<actuator>{act}</actuator></mujoco>')
+
+    def _tree(self, bodies):
+        """The kinematic tree the joints make: child -> parent (a dynamic body or None for the world) and
+        child -> its joint records [(block, k, joint, sign)]."""
+        parent, joint_of = {}, {}
+        for block, k, j, i1, i2 in self.joints:
+            where = f"{self.source}: {block}.{k}"
+            for i in (i1, i2):
+                if i in self.motions:
+                    raise BodyModelError(f"{where}: RigidBodies.{i} is animated; joints to animated bodies are not "
+                                         "supported (make it static or dynamic)")
+            d1, d2 = bodies[i1].isDynamic, bodies[i2].isDynamic
+            if not (d1 or d2):
+                raise BodyModelError(f"{where}: neither body ({i1}, {i2}) is dynamic, so the joint has nothing to move")
+            child, other, sign = (i1, i2, 1.0) if d1 and (not d2 or i1 not in parent) else (i2, i1, -1.0)
+            up = other if bodies[other].isDynamic else None
+            if child in parent and parent[child] != up:
+                raise BodyModelError(f"{where}: RigidBodies.{child} is already jointed to another body; joint loops "
+                                     "and bodies with two parents are not supported")
+            walk = up
+            while walk is not None:
+                if walk == child:
+                    raise BodyModelError(f"{where}: the joints form a loop, which is not supported")
+                walk = parent.get(walk)
+            parent[child] = up
+            joint_of.setdefault(child, []).append((block, k, j, sign))
+        return parent, joint_of
+
+    def _joint_xml(self, i: int, records, R, p) -> list[str]:
+        out = []
+        for block, k, j, sign in records:
+            kind, motor = JOINT_KINDS[block]
+            pos = _fmt(R.T @ (np.asarray(j.position, float) - p))
+            name = f"joint{len(self.motors)}_{i}_{k}"
+            if kind == "ball":
+                out.append(f'<joint name="{name}" type="ball" pos="{pos}"/>')
+                continue
+            axes = [j.axis1, j.axis2] if kind == "universal" else [j.axis]
+            for a, axis in enumerate(axes):
+                ax = sign * (R.T @ np.asarray(axis, float))
+                ax = ax / np.linalg.norm(ax)
+                typ = "hinge" if kind in ("hinge", "universal") else "slide"
+                out.append(f'<joint name="{name}_{a}" type="{typ}" pos="{pos}" axis="{_fmt(ax)}"/>')
+            if motor is not None:
+                kind_xml = "velocity" if motor == "velocity" else "position"
+                self._actuators.append(f'<{kind_xml} name="motor{len(self.motors)}" joint="{name}_0"/>')
+                self.motors.append((j, motor, f"{name}_0"))
+        return out
+
+    def _servo_gains(self):
+        """Servo gains from each motor joint's inertia (its diagonal entry of the mass matrix)."""
+        mj, m, d = self.mj, self.model, self.data
+        if not self.motors:
+            return
+        M = np.zeros((m.nv, m.nv))
+        mj.mj_fullM(m, M, d.qM)
+        for a, (_, motor, jname) in enumerate(self.motors):
+            dof = m.jnt_dofadr[mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, jname)]
+            inertia = M[dof, dof]
+            if motor == "velocity":
+                kp, kv = 0.0, inertia / self.max_substep
+            else:
+                w = MOTOR_OMEGA / self.max_substep
+                kp, kv = inertia * w * w, 2.0 * inertia * w
+            m.actuator_gainprm[a, 0] = kv if motor == "velocity" else kp
+            m.actuator_biasprm[a, :3] = (0.0, -kp, -kv)
+            m.actuator_ctrllimited[a] = 0
+            m.actuator_forcelimited[a] = 0
+
+    # -- stepping --------------------------------------------------------------------------------------
+    def advance(self, sim):
+        """Sum the fluid's loads on every dynamic body, advance MuJoCo by the step's dt, place the samples."""
+        mj, m, d = self.mj, self.model, self.data
+        nd = len(self.dynamic)
+        if nd:
+            f, nb = sim.fluid, sim.neighbors
+            b = self.boundary.set
+            self.centers.from_numpy(np.asarray([d.xipos[self.bid[i]] for i in self.dynamic], np.float32))
+            self.loads.fill(0)
+            k1, w1, k2, w2 = sim.solver.applied_kappa(sim)
+            _kernel_body_loads(f.n, f["x"], f["m"], nb.fb.nbr, nb.fb.span, nb.fb.fw, b["x"], b["volume"], sim.rho0,
+                               k1, float(w1), k2, float(w2), self.dyn, self.centers, self.loads)
+            self.last_loads = self.loads.to_numpy()[:6 * nd].reshape(nd, 6).astype(np.float64) / LOAD_SCALE
+        n = max(1, math.ceil(sim.dt / self.max_substep - 1e-9))
+        h = sim.dt / n
+        m.opt.timestep = h
+        d.xfrc_applied[:] = 0.0
+        for k, i in enumerate(self.dynamic):
+            d.xfrc_applied[self.bid[i]] = self.last_loads[k]
+        for s in range(n):
+            t = sim.t + s * h
+            for a, (j, _, _) in enumerate(self.motors):
+                d.ctrl[a] = target_at(j, t + h)
+            for i, mid in self.mocap.items():
+                pose = self.motions[i].pose(t + h)
+                d.mocap_pos[mid] = pose.apply(self.mocap_center[i])
+                d.mocap_quat[mid] = quaternion(pose.R)
+            mj.mj_step(m, d)
+        self.place()
+
+    def place(self):
+        """Put every dynamic body's samples at its pose, with its rigid velocity."""
+        b = self.boundary.set
+        for i in self.dynamic:
+            s, c = self.ranges[i]
+            if c == 0:
+                continue
+            R, t, center, u, w = self._motion(i)
+            _kernel_move(s, c, b["x0"], mat3(R.tolist()), vec3(*t), vec3(*center), vec3(*u), vec3(*w), b["x"], b["v"])
+
+    def _motion(self, i: int):
+        """Body i's rigid map from its rest pose (x = R x0 + t), its centre of mass and its velocities there."""
+        mj, m, d = self.mj, self.model, self.data
+        bid = self.bid[i]
+        p0, R0 = self.pose0[i]
+        R = d.xmat[bid].reshape(3, 3) @ R0.T
+        t = d.xpos[bid] - R @ p0
+        vel = np.zeros(6)
+        mj.mj_objectVelocity(m, d, mj.mjtObj.mjOBJ_BODY, bid, vel, 0)
+        return R, t, d.xipos[bid].copy(), vel[3:].copy(), vel[:3].copy()
+
+    # -- reading ---------------------------------------------------------------------------------------
+    def state_of(self, i: int):
+        """(reference point, orientation quaternion (w, x, y, z), its velocity, angular velocity) of body i."""
+        d = self.data
+        R, _, c, u, w = self._motion(i)
+        x = d.xpos[self.bid[i]].copy()
+        return x, quaternion(d.xmat[self.bid[i]].reshape(3, 3)), u + np.cross(w, x - c), w
+
+    def posed_mesh(self, i: int):
+        R, t, _, _, _ = self._motion(i)
+        v, f = self.rest[i]
+        return v @ R.T + t, f
+
+    # -- checkpoints -----------------------------------------------------------------------------------
+    def state(self) -> dict:
+        mj = self.mj
+        spec = mj.mjtState.mjSTATE_INTEGRATION
+        s = np.zeros(mj.mj_stateSize(self.model, spec))
+        mj.mj_getState(self.model, self.data, s, spec)
+        return {"mujoco": [float(c) for c in s], "loads": [[float(c) for c in row] for row in self.last_loads]}
+
+    def load_state(self, meta: dict) -> None:
+        mj = self.mj
+        spec = mj.mjtState.mjSTATE_INTEGRATION
+        s = np.asarray(meta["mujoco"], float)
+        if len(s) != mj.mj_stateSize(self.model, spec):
+            raise ValueError("the checkpoint's rigid-body state does not fit this scene's bodies")
+        mj.mj_setState(self.model, self.data, s, spec)
+        mj.mj_forward(self.model, self.data)
+        self.last_loads = np.asarray(meta["loads"], float).reshape(len(self.dynamic), 6)
+        self.place()
+
+
+def _rotation(rb):
+    from ..geometry.sampling import rotation_matrix
+    return rotation_matrix(rb.rotationAxis, rb.rotationAngle)
+
+
+def _outward(v, f) -> bool:
+    """Whether the triangles' normals point out of the mesh (positive signed volume)."""
+    tri = v[f]
+    return float(np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum()) >= 0.0
