@@ -16,6 +16,9 @@ Body model, all from the scene (SI units):
 * walls (``isWall`` / ``mapInvert``: the fluid inside) collide as one thin prism per triangle, extruded
   WALL_THICKNESS_RADII r outward (into the solid), so a body inside a box container rests on its floor;
   static obstacles and animated bodies (MuJoCo mocap bodies, posed every sub-step) as their convex hull;
+* contacts act at a distance of CONTACT_GAP_RADII r (MuJoCo's margin): bodies come to rest one particle
+  diameter from each other and from the walls, so the fluid between them is pressed out, not crushed between
+  two sample layers (at no gap a box sinking onto the floor threw the trapped particles out at 32 m/s);
 * contacts: Coulomb friction ``friction`` (MuJoCo takes the larger of the two bodies'), and a contact
   spring-damper per unit mass, k = omega^2 and b = 2 zeta omega with omega = pi / (CONTACT_SUBSTEPS x
   bodyTimeStepSize) (a contact lasts about CONTACT_SUBSTEPS sub-steps) and zeta from ``restitution`` e as
@@ -32,9 +35,11 @@ period t_last - t0). A joint's value is body1's motion relative to body2 (the an
 angular velocity about ``axis``). Joints form MuJoCo's kinematic tree: the dynamic body of a joint to a
 static body hangs from the world; of two dynamic bodies, body1 hangs from body2. Joint loops and joints to
 animated bodies are refused. Motors are MuJoCo actuators: velocity motors a velocity servo of gain
-kv = M / bodyTimeStepSize (M the joint's inertia; implicit in MuJoCo's implicitfast integrator, so it
-reaches the target within about a sub-step and holds it against a load L to L / kv), angle and position
-motors a critically damped servo with omega = MOTOR_OMEGA / bodyTimeStepSize.
+kv = VELOCITY_GAIN M / bodyTimeStepSize (M the joint's inertia; the servo is implicit in MuJoCo's
+implicitfast integrator, so it is stable at any gain, reaches the target within a sub-step and holds it
+against a load torque L to within L / kv: at kv = M / bodyTimeStepSize a paddle in water ran 1.2 % slow),
+angle and position motors a critically damped servo with omega = MOTOR_OMEGA / bodyTimeStepSize (its
+stiffness is explicit in MuJoCo, so omega stays below the sub-step's rate).
 
 Checkpoints hold MuJoCo's full integration state (mj_getState), so a resumed run continues bit for bit.
 
@@ -55,6 +60,8 @@ from .rigid import _kernel_move, mat3, quaternion, vec3
 
 WALL_THICKNESS_RADII = 10.0     # walls' collision prisms: this many particle radii thick
 CONTACT_SUBSTEPS = 10           # a contact lasts about this many body sub-steps
+CONTACT_GAP_RADII = 2.0         # bodies come to rest this many particle radii apart (one fluid layer)
+VELOCITY_GAIN = 1000.0          # velocity servos: kv = VELOCITY_GAIN M / bodyTimeStepSize
 MOTOR_OMEGA = 0.1               # angle / position servos: natural frequency x bodyTimeStepSize
 
 JOINT_KINDS = {                 # scene block -> (MuJoCo joint type, motor: None, "velocity" or "position")
@@ -182,9 +189,12 @@ class DynamicBodies:
         k_ref = math.pi / (CONTACT_SUBSTEPS * self.max_substep)
         assets, world = [], []
 
+        gap = CONTACT_GAP_RADII * r
+
         def contact(rb) -> str:
             z = restitution_damping(rb.restitution)
-            return (f'friction="{rb.friction!r} 0.005 0.0001" solref="{-k_ref * k_ref!r} {-2 * z * k_ref!r}"')
+            return (f'friction="{rb.friction!r} 0.005 0.0001" solref="{-k_ref * k_ref!r} {-2 * z * k_ref!r}" '
+                    f'margin="{0.5 * gap!r}"')     # MuJoCo adds the two geoms' margins
 
         for i, rb in enumerate(bodies):
             v, f = meshes[i]
@@ -284,12 +294,15 @@ class DynamicBodies:
         if not self.motors:
             return
         M = np.zeros((m.nv, m.nv))
-        mj.mj_fullM(m, M, d.qM)
+        if hasattr(d, "qM"):
+            mj.mj_fullM(m, M, d.qM)                     # MuJoCo 3
+        else:
+            mj.mj_fullM(m, d, M)                        # MuJoCo 4
         for a, (_, motor, jname) in enumerate(self.motors):
             dof = m.jnt_dofadr[mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, jname)]
             inertia = M[dof, dof]
             if motor == "velocity":
-                kp, kv = 0.0, inertia / self.max_substep
+                kp, kv = 0.0, VELOCITY_GAIN * inertia / self.max_substep
             else:
                 w = MOTOR_OMEGA / self.max_substep
                 kp, kv = inertia * w * w, 2.0 * inertia * w

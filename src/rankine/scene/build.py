@@ -37,6 +37,12 @@ FLUID_CLEARANCE_RADII = 1.2
 # tests/unit/test_boundary.py), with 2.2x fewer samples to walk. Obstacles keep spacing r: at 1.5 r the
 # gaps between the samples of a curved surface let the clearance rule below keep fluid 0.75 r from it.
 WALL_SPACING_RADII = 1.5
+# Dynamic bodies' samples sit WALL_OFFSET_RADII r inside their surface too, for the same reason: fluid at rest
+# density then rests on the body's surface, so the volume the body displaces is its mesh's and Archimedes'
+# buoyancy comes out right (at offset 0 the fluid keeps about r away and a submerged box of 0.2 x 0.1 x
+# 0.12 m got 1.54x its buoyancy at r = 0.01 m; at 1.2 r, 0.97x). A thin body keeps at least half its
+# thickness: the offset is at most this share of its smallest extent.
+DYNAMIC_OFFSET_SHARE = 0.25
 
 
 def available_memory() -> int:
@@ -271,7 +277,8 @@ def boundary_geometry(loaded: LoadedScene, r: float, budget: MemoryBudget | None
             area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum()
         budget.add(area / spacing ** 2, f"RigidBodies.{i}", BYTES_PER_SAMPLE, "boundary samples")
         offset = rb.boundaryOffset if rb.boundaryOffset is not None else (
-            WALL_OFFSET_RADII * r if wall else 0.0)
+            WALL_OFFSET_RADII * r if wall else
+            min(WALL_OFFSET_RADII * r, DYNAMIC_OFFSET_SHARE * float(np.ptp(v, axis=0).min())) if rb.isDynamic else 0.0)
         # walls hold fluid inside (solid outside: move out); obstacles hold it outside (move in)
         vs = offset_surface(v, f, offset if wall else -offset)
         p = sample_surface(vs, f, spacing, rb.sampling)

@@ -377,8 +377,8 @@ class RigidBody(_Block):
     samplingSpacing: float | None = Field(None, gt=0, description=(
         "boundary sample spacing [m] (rankine key; default r)"))
     boundaryOffset: float | None = Field(None, ge=0, description=(
-        "samples sit this far behind the surface, into the solid [m] (rankine key; default 1.2 r for walls, 0 for "
-        "obstacles)"))
+        "samples sit this far behind the surface, into the solid [m] (rankine key; default 1.2 r for walls and "
+        "dynamic bodies (at most a quarter of a dynamic body's smallest extent), 0 for other obstacles)"))
 
     @model_validator(mode="after")
     def _geom(self):
