@@ -340,6 +340,10 @@ class DynamicBodies:
                 d.mocap_pos[mid] = pose.apply(self.mocap_center[i])
                 d.mocap_quat[mid] = quaternion(pose.R)
             mj.mj_step(m, d)
+        # mj_step leaves the poses and velocities it derived from the state before its last sub-step: refresh them
+        mj.mj_kinematics(m, d)
+        mj.mj_comPos(m, d)
+        mj.mj_comVel(m, d)
         self.place()
 
     def place(self):
