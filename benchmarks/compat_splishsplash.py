@@ -2,12 +2,15 @@
 
 Usage:
   python -m benchmarks compat [--scenes DIR] [--out docs/compatibility.md] [--radius R] [--steps N]
+                              [--own-radius NAMES] [--own-steps M]
 
 DIR defaults to the scenes that pysplishsplash 2.19 installs (``pip install ".[bench]"``:
 <prefix>/bin/data/Scenes). Each scene is loaded unchanged, built (at particle radius max(its own,
 R) so that the 1M-particle scenes build quickly; R = 0.05 m by default) and stepped N times (2). A
 scene "runs" when all of that succeeds; otherwise the table gives rankine's one-line reason. The
 warnings column lists what rankine does differently (substituted boundary handling, ignored keys).
+The scenes in NAMES (default: those with dynamic bodies, motors or particle-file fluid) are also built at
+their own radius and stepped M times (20).
 """
 from __future__ import annotations
 
@@ -41,13 +44,20 @@ def check(path: Path, radius: float, steps: int) -> tuple[str, str, list[str]]:
         return "fails", f"{type(exc).__name__}: {exc}", []
 
 
+OWN = ("DamBreakWithObjects,DoubleDamBreakWithSphere,MotorScene,MotorScene2,GridModel_Akinci2012,"
+       "GridModel_Bender2019,GridModel_Koschier2017,Bunny_vs_Dragon")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m benchmarks compat")
     ap.add_argument("--scenes", default=os.path.join(sys.prefix, "bin", "data", "Scenes"))
     ap.add_argument("--out", default=str(ROOT / "docs" / "compatibility.md"))
     ap.add_argument("--radius", type=float, default=0.05)
     ap.add_argument("--steps", type=int, default=2)
+    ap.add_argument("--own-radius", default=OWN, help="comma-separated scenes also run at their own radius")
+    ap.add_argument("--own-steps", type=int, default=20)
     a = ap.parse_args(argv)
+    own = set(filter(None, a.own_radius.split(",")))
     scenes = sorted(Path(a.scenes).glob("*.json"))
     if not scenes:
         sys.exit(f"no scene files in {a.scenes} "
@@ -56,6 +66,11 @@ def main(argv=None):
     data = str(Path(a.scenes).resolve().parent)          # paths in messages relative to SPlisHSPlasH's data/
     for p in scenes:
         verdict, detail, warnings = check(p, a.radius, a.steps)
+        if verdict == "runs" and p.stem in own:
+            t0 = time.perf_counter()
+            v2, d2, _ = check(p, 0.0, a.own_steps)
+            detail += (f"; at its own radius: {d2}, {a.own_steps} steps in {time.perf_counter() - t0:.0f} s"
+                       if v2 == "runs" else f"; at its own radius it {v2}: {d2}")
         detail, warnings = detail.replace(data, "data"), [w.replace(data, "data") for w in warnings]
         rows.append((p.stem, verdict, detail, warnings))
         print(f"{p.stem}: {verdict}: {detail}", flush=True)

@@ -8,6 +8,9 @@ curves), with SPlisHSPlasH 2.19's runs of the same scene dashed.
 vs_splishsplash.png: ms per step of rankine and SPlisHSPlasH for each solver and resolution, and the
 iterations per step, from vs_splishsplash.json (written by bench_vs_splishsplash.py); drawn when that
 file is there.
+bodies_dambreak.png: the paths (x and height of the centre of mass over time) of DamBreakWithObjects'
+dynamic bodies in rankine and in SPlisHSPlasH, from bodies_dambreak.json (bench_bodies.py); drawn when that
+file is there.
 """
 from __future__ import annotations
 
@@ -93,14 +96,46 @@ def performance(results: Path) -> Path | None:
     return out
 
 
+def bodies(results: Path) -> Path | None:
+    """bodies_dambreak.png from bodies_dambreak.json; None when there is no such file."""
+    import matplotlib
+    import matplotlib.figure
+
+    path = results / "bodies_dambreak.json"
+    if not path.exists():
+        return None
+    doc = load(path)
+    rk, sp = doc["results"]["rankine"], doc["results"].get("splishsplash") or {}
+    sp_paths = list((sp.get("paths") or {}).values())
+    fig = matplotlib.figure.Figure(figsize=(10, 4.2))
+    axs = fig.subplots(1, 2)
+    names = {1: "sphere, 200 kg/m^3", 2: "cylinder, 700 kg/m^3", 3: "torus, 100 kg/m^3"}
+    for k, (i, path_rk) in enumerate(rk["paths"].items()):
+        colour = f"C{k}"
+        label = f"RigidBodies.{i}" + (f" ({names[int(i)]})" if int(i) in names else "")
+        for c, ax in ((1, axs[0]), (2, axs[1])):
+            ax.plot([p[0] for p in path_rk], [p[c] for p in path_rk], color=colour, label=label)
+            if k < len(sp_paths):
+                ax.plot([p[0] for p in sp_paths[k]], [p[c] for p in sp_paths[k]], color=colour, ls="--")
+    axs[0].set(xlabel="t [s]", ylabel="x of the centre of mass [m]")
+    axs[1].set(xlabel="t [s]", ylabel="height y of the centre of mass [m]",
+               title=f"rankine (solid, {rk['n_fluid']:,} particles) and SPlisHSPlasH 2.19 (dashed)")
+    axs[1].title.set_fontsize(9)
+    fig.legend(*axs[0].get_legend_handles_labels(), loc="lower center", ncol=3, frameon=False, fontsize=8)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    out = results / "bodies_dambreak.png"
+    fig.savefig(out, dpi=110)
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m benchmarks plot", description=__doc__.splitlines()[0])
     ap.add_argument("--results", default=str(HERE / "results"))
     results = Path(ap.parse_args(argv).results)
     print(turbulence(results))
-    perf = performance(results)
-    if perf is not None:
-        print(perf)
+    for extra in (performance(results), bodies(results)):
+        if extra is not None:
+            print(extra)
 
 
 if __name__ == "__main__":

@@ -50,6 +50,7 @@ Checkpoints hold MuJoCo's full integration state (mj_getState), so a resumed run
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import quadrants as qd
@@ -180,6 +181,7 @@ class DynamicBodies:
         self.loads = backend.field(qd.i64, 6 * max(nd, 1), self)
         self.x_rest = b.numpy("x0") if boundary.n else np.zeros((0, 3))
         self.last_loads = np.zeros((nd, 6))
+        self.ms = {"loads": 0.0, "mujoco": 0.0, "place": 0.0}    # the last step's timings (benchmarks)
         self.place()
 
     # -- the MuJoCo model ----------------------------------------------------------------------------
@@ -219,7 +221,8 @@ class DynamicBodies:
             v, f = meshes[i]
             R, p = _rotation(rb), np.asarray(rb.translation, float)
             local = (v - p) @ R                          # the mesh in the body's frame
-            assets.append(f'<mesh name="mesh{i}" vertex="{_fmt(local)}" face="{" ".join(str(int(c)) for c in np.ravel(f))}" inertia="exact"/>')
+            faces = " ".join(str(int(c)) for c in np.ravel(f))
+            assets.append(f'<mesh name="mesh{i}" vertex="{_fmt(local)}" face="{faces}" inertia="exact"/>')
             pos = R_parent.T @ (p - p_parent)
             xml = [f'<body name="body{i}" pos="{_fmt(pos)}" quat="{_mat_quat(R_parent.T @ R)}">']
             if i in joint_of:
@@ -316,6 +319,7 @@ class DynamicBodies:
         """Sum the fluid's loads on every dynamic body, advance MuJoCo by the step's dt, place the samples."""
         mj, m, d = self.mj, self.model, self.data
         nd = len(self.dynamic)
+        t0 = time.perf_counter()
         if nd:
             f, nb = sim.fluid, sim.neighbors
             b = self.boundary.set
@@ -325,6 +329,7 @@ class DynamicBodies:
             _kernel_body_loads(f.n, f["x"], f["m"], nb.fb.nbr, nb.fb.span, nb.fb.fw, b["x"], b["volume"], sim.rho0,
                                k1, float(w1), k2, float(w2), self.dyn, self.centers, self.loads)
             self.last_loads = self.loads.to_numpy()[:6 * nd].reshape(nd, 6).astype(np.float64) / LOAD_SCALE
+        t1 = time.perf_counter()
         n = max(1, math.ceil(sim.dt / self.max_substep - 1e-9))
         h = sim.dt / n
         m.opt.timestep = h
@@ -344,7 +349,10 @@ class DynamicBodies:
         mj.mj_kinematics(m, d)
         mj.mj_comPos(m, d)
         mj.mj_comVel(m, d)
+        t2 = time.perf_counter()
         self.place()
+        sim.sync()
+        self.ms = {"loads": (t1 - t0) * 1e3, "mujoco": (t2 - t1) * 1e3, "place": (time.perf_counter() - t2) * 1e3}
 
     def place(self):
         """Put every dynamic body's samples at its pose, with its rigid velocity."""
@@ -374,6 +382,10 @@ class DynamicBodies:
         R, _, c, u, w = self._motion(i)
         x = d.xpos[self.bid[i]].copy()
         return x, quaternion(d.xmat[self.bid[i]].reshape(3, 3)), u + np.cross(w, x - c), w
+
+    def center_of_mass(self, i: int) -> np.ndarray:
+        """Body i's centre of mass [m], world coordinates."""
+        return self.data.xipos[self.bid[i]].copy()
 
     def posed_mesh(self, i: int):
         R, t, _, _, _ = self._motion(i)
