@@ -155,3 +155,28 @@ def test_finished_run_of_the_same_scene_is_simply_rerun(tmp_path):
     assert rankine(*cmd).returncode == 0
     r = rankine(*cmd)
     assert r.returncode == 0 and len(rows(out)) == 3
+
+
+def test_a_run_with_dynamic_bodies_killed_and_resumed_ends_with_the_same_bodies(tmp_path, data_dir):
+    """SIGKILL during a run of SPlisHSPlasH's DamBreakWithObjects (three dynamic bodies, MuJoCo): the resumed run
+    writes the same bodies.csv, bit for bit, as one that was never interrupted (MuJoCo's state is in the
+    checkpoints)."""
+    scene = str(data_dir / "scenes" / "DamBreakWithObjects.json")
+    args = ["--until", "1.0", "--quiet", "--no-preview", "--threads", "2", "--set",
+            "Configuration.particleRadius=0.05", "--set", "Configuration.checkpointInterval=0.05", "--set",
+            "Configuration.dataExportFPS=50"]
+    r = rankine("run", scene, "-o", str(tmp_path / "ref"), *args)
+    assert r.returncode == 0, r.stderr
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "rankine.cli", "run", scene, "-o", str(out), *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    wait_for_checkpoint(proc, out)
+    time.sleep(random.Random(7).uniform(0.3, 1.0))
+    assert proc.poll() is None, "the run ended before the kill"
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate()
+    r = rankine("resume", str(out), "--quiet", "--no-preview", "--threads", "2")
+    assert r.returncode == 0, r.stderr
+    assert (out / "bodies.csv").read_text() == (tmp_path / "ref" / "bodies.csv").read_text()
+    body1 = [row for row in csv.DictReader(open(out / "bodies.csv")) if row["body"] == "1"]
+    assert float(body1[-1]["y"]) < float(body1[0]["y"]) - 0.5          # the sphere fell into the water

@@ -132,7 +132,6 @@ class DynamicBodies:
         import mujoco
         self.mj = mujoco
         scene = loaded.scene
-        self.scene_bodies = scene.RigidBodies
         self.source = loaded.source
         self.boundary = boundary
         self.motions = motions
@@ -170,7 +169,6 @@ class DynamicBodies:
                 d.qvel[q + 3:q + 6] = d.xmat[bid].reshape(3, 3).T @ w          # MuJoCo: in the body's frame
         mujoco.mj_forward(m, d)
         nd = len(self.dynamic)
-        b = boundary.set
         dyn = np.full(boundary.n, -1, np.int32)
         for k, i in enumerate(self.dynamic):
             s, c = self.ranges[i]
@@ -179,7 +177,6 @@ class DynamicBodies:
         self.dyn.from_numpy(np.concatenate([dyn, np.full(max(boundary.n, 1) - boundary.n, -1, np.int32)]))
         self.centers = backend.field(qd.f32, max(nd, 1), self, dim=3)
         self.loads = backend.field(qd.i64, 6 * max(nd, 1), self)
-        self.x_rest = b.numpy("x0") if boundary.n else np.zeros((0, 3))
         self.last_loads = np.zeros((nd, 6))
         self.ms = {"loads": 0.0, "mujoco": 0.0, "place": 0.0}    # the last step's timings (benchmarks)
         self.place()
@@ -190,7 +187,6 @@ class DynamicBodies:
         cfg = scene.Configuration
         k_ref = math.pi / (CONTACT_SUBSTEPS * self.max_substep)
         assets, world = [], []
-
         gap = CONTACT_GAP_RADII * r
 
         def contact(rb) -> str:
