@@ -180,3 +180,63 @@ def test_a_run_with_bodies_resumed_after_a_stop_ends_where_the_uninterrupted_run
     assert a == b
     moving = [r for r in a if r["body"] == "1"]
     assert float(moving[-1]["y"]) < float(moving[0]["y"]) - 0.02     # it did fall
+
+
+PIVOT = np.array([0.0, 0.8, 0.0])
+ROD = (0.05, 0.4, 0.05)                     # a rod hanging from its top end
+
+
+def _air(bodies, joints):
+    return {"Configuration": {"particleRadius": 0.05, "timeStepSize": 0.002, "boundaryHandlingMethod": 0},
+            "FluidBlocks": [{"start": [0.3, 0.0, 0.3], "end": [0.5, 0.1, 0.5]}],           # far off, on the floor
+            "RigidBodies": [{"id": 0, "shape": "box", "scale": [1.0, 1.0, 1.0], "translation": [0, 0.5, 0],
+                             "isWall": True}, *bodies], **joints}
+
+
+def _rod(angle, density=500.0):
+    c = PIVOT + np.array([np.sin(angle), -np.cos(angle), 0.0]) * ROD[1] / 2
+    return {"id": 1, "shape": "box", "scale": list(ROD), "translation": c.tolist(), "rotationAxis": [0, 0, 1],
+            "rotationAngle": angle, "isDynamic": True, "density": density}
+
+
+def _angle(sim):
+    c = sim.bodies.dynamic.center_of_mass(1) - PIVOT
+    return float(np.arctan2(c[0], -c[1]))
+
+
+@pytest.mark.parametrize("block", ["HingeJoints", "BallJoints"])
+def test_a_rod_on_a_hinge_or_ball_joint_swings_with_the_compound_pendulum_s_period(block):
+    joint = {"bodyID1": 1, "bodyID2": 0, "position": PIVOT.tolist(), "axis": [0, 0, 1]}
+    sim = rankine.build(_air([_rod(0.1)], {block: [joint]}))
+    crossings, last = [], _angle(sim)
+    while sim.t < 3.0:
+        sim.step()
+        a = _angle(sim)
+        if last > 0 >= a:                                  # downward zero crossings, interpolated
+            crossings.append(sim.t - sim.dt * a / (a - last))
+        last = a
+        # the joint holds the rod's top end at the pivot
+        d = np.linalg.norm(sim.bodies.dynamic.center_of_mass(1) - PIVOT)
+        assert d == pytest.approx(ROD[1] / 2, rel=1e-3)
+    w, L = ROD[0], ROD[1]
+    period = 2 * np.pi * np.sqrt(((L ** 2 + w ** 2) / 12 + (L / 2) ** 2) / (9.81 * L / 2))
+    assert np.diff(crossings).mean() == pytest.approx(period, rel=0.01)
+
+
+def test_an_angle_motor_turns_a_rod_to_its_target_and_holds_it_against_gravity():
+    joint = {"bodyID1": 1, "bodyID2": 0, "position": PIVOT.tolist(), "axis": [0, 0, 1], "target": 0.5}
+    sim = rankine.build(_air([_rod(0.0)], {"TargetAngleMotorHingeJoints": [joint]}))
+    while sim.t < 1.0:
+        sim.step()
+    assert _angle(sim) == pytest.approx(0.5, abs=0.01)
+
+
+def test_a_position_motor_lifts_a_slider_to_its_target():
+    body = {"id": 1, "shape": "box", "scale": [0.1, 0.1, 0.1], "translation": [0, 0.5, 0], "isDynamic": True,
+            "density": 500.0}
+    joint = {"bodyID1": 1, "bodyID2": 0, "position": [0, 0.5, 0], "axis": [0, 1, 0], "target": 0.1}
+    sim = rankine.build(_air([body], {"TargetPositionMotorSliderJoints": [joint]}))
+    while sim.t < 1.0:
+        sim.step()
+    c = sim.bodies.dynamic.center_of_mass(1)
+    assert c[1] == pytest.approx(0.6, abs=0.002) and abs(c[0]) < 1e-6 and abs(c[2]) < 1e-6
