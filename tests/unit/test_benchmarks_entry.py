@@ -22,13 +22,14 @@ def _bench(*args):
 def test_entry_point_lists_every_benchmark_and_refuses_an_unknown_one():
     r = _bench()
     assert r.returncode == 0
-    for name in ("vs-splishsplash", "turbulence", "scenes", "soak", "compat", "gpu", "plot"):
+    for name in ("vs-splishsplash", "turbulence", "scenes", "soak", "compat", "bodies", "still-water", "gpu", "plot"):
         assert f"python -m benchmarks {name}" in r.stdout
     bad = _bench("nope")
     assert bad.returncode == 2 and "unknown benchmark 'nope'" in bad.stderr
 
 
-@pytest.mark.parametrize("name", ["vs-splishsplash", "turbulence", "scenes", "soak", "compat", "gpu", "plot"])
+@pytest.mark.parametrize("name", ["vs-splishsplash", "turbulence", "scenes", "soak", "compat", "bodies", "still-water",
+                                  "gpu", "plot"])
 def test_every_benchmark_answers_help_under_its_entry_point_name(name):
     r = _bench(name, "--help")
     assert r.returncode == 0, r.stderr
