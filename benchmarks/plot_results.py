@@ -11,6 +11,9 @@ file is there.
 bodies_dambreak.png: the paths (x and height of the centre of mass over time) of DamBreakWithObjects'
 dynamic bodies in rankine and in SPlisHSPlasH, from bodies_dambreak.json (bench_bodies.py); drawn when that
 file is there.
+still_water.png: the rms speed, the solver iterations and the highest particle above the surface over time, of
+rankine and SPlisHSPlasH on the still-water tank, from still_water.json (bench_still_water.py); drawn when that
+file is there.
 """
 from __future__ import annotations
 
@@ -128,12 +131,46 @@ def bodies(results: Path) -> Path | None:
     return out
 
 
+def still_water(results: Path) -> Path | None:
+    """still_water.png from still_water.json; None when there is no such file."""
+    import matplotlib
+    import matplotlib.figure
+
+    path = results / "still_water.json"
+    if not path.exists():
+        return None
+    doc = load(path)
+    fig = matplotlib.figure.Figure(figsize=(12, 3.8))
+    axs = fig.subplots(1, 3)
+    for k, res in enumerate(doc["results"]):
+        for code, ls, name in (("rankine", "-", "rankine"), ("splishsplash", "--", "SPlisHSPlasH 2.19")):
+            rows = (res.get(code) or {}).get("rows")
+            if not rows:
+                continue
+            t = [r[0] for r in rows]
+            label = f"{name}, {res['solver'].upper()}"
+            for c, ax in enumerate(axs, start=1):
+                ax.plot(t, [r[c] for r in rows], color=f"C{k}", ls=ls, lw=1, label=label)
+    axs[0].axhline(0.01, color="grey", lw=0.8, ls=":")
+    axs[0].set(xlabel="t [s]", ylabel="rms speed / sqrt(g H)", yscale="log", title="aim: 0.01 (dotted)")
+    axs[1].set(xlabel="t [s]", ylabel="solver iterations a step (density + divergence)")
+    axs[2].axhline(2.0, color="grey", lw=0.8, ls=":")
+    axs[2].set(xlabel="t [s]", ylabel="highest particle above the surface [r]", title="aim: 2 r (dotted)")
+    for ax in axs:
+        ax.title.set_fontsize(9)
+    fig.legend(*axs[0].get_legend_handles_labels(), loc="lower center", ncol=4, frameon=False, fontsize=8)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    out = results / "still_water.png"
+    fig.savefig(out, dpi=110)
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m benchmarks plot", description=__doc__.splitlines()[0])
     ap.add_argument("--results", default=str(HERE / "results"))
     results = Path(ap.parse_args(argv).results)
     print(turbulence(results))
-    for extra in (performance(results), bodies(results)):
+    for extra in (performance(results), bodies(results), still_water(results)):
         if extra is not None:
             print(extra)
 

@@ -204,9 +204,10 @@ def _angle(sim):
     return float(np.arctan2(c[0], -c[1]))
 
 
-@pytest.mark.parametrize("block", ["HingeJoints", "BallJoints"])
-def test_a_rod_on_a_hinge_or_ball_joint_swings_with_the_compound_pendulum_s_period(block):
-    joint = {"bodyID1": 1, "bodyID2": 0, "position": PIVOT.tolist(), "axis": [0, 0, 1]}
+@pytest.mark.parametrize("block", ["HingeJoints", "BallJoints", "UniversalJoints"])
+def test_a_rod_on_a_hinge_ball_or_universal_joint_swings_with_the_compound_pendulum_s_period(block):
+    joint = {"bodyID1": 1, "bodyID2": 0, "position": PIVOT.tolist(), "axis": [0, 0, 1], "axis1": [0, 0, 1],
+             "axis2": [1, 0, 0]}
     sim = rankine.build(_air([_rod(0.1)], {block: [joint]}))
     crossings, last = [], _angle(sim)
     while sim.t < 3.0:
