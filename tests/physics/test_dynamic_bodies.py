@@ -98,7 +98,7 @@ def test_a_body_thrown_into_resting_fluid_without_gravity_conserves_the_total_mo
 
 
 def motor_scene(target=None, sequence=None):
-    joint = {"bodyID1": 1, "bodyID2": 0, "position": [0, 0.1, 0], "axis": [0, 1, 0]}
+    joint = {"bodyID1": 0, "bodyID2": 1, "position": [0, 0.1, 0], "axis": [0, 1, 0]}     # body2 relative to body1
     joint.update({"target": target} if sequence is None else {"targetSequence": sequence, "repeatSequence": True})
     return {"Configuration": {"particleRadius": 0.0125, "timeStepSize": 0.002, "cflMethod": 1,
                               "cflMaxTimeStepSize": 0.005, "boundaryHandlingMethod": 0},
@@ -225,7 +225,7 @@ def test_a_rod_on_a_hinge_ball_or_universal_joint_swings_with_the_compound_pendu
 
 
 def test_an_angle_motor_turns_a_rod_to_its_target_and_holds_it_against_gravity():
-    joint = {"bodyID1": 1, "bodyID2": 0, "position": PIVOT.tolist(), "axis": [0, 0, 1], "target": 0.5}
+    joint = {"bodyID1": 0, "bodyID2": 1, "position": PIVOT.tolist(), "axis": [0, 0, 1], "target": 0.5}
     sim = rankine.build(_air([_rod(0.0)], {"TargetAngleMotorHingeJoints": [joint]}))
     while sim.t < 1.0:
         sim.step()
@@ -235,7 +235,7 @@ def test_an_angle_motor_turns_a_rod_to_its_target_and_holds_it_against_gravity()
 def test_a_position_motor_lifts_a_slider_to_its_target():
     body = {"id": 1, "shape": "box", "scale": [0.1, 0.1, 0.1], "translation": [0, 0.5, 0], "isDynamic": True,
             "density": 500.0}
-    joint = {"bodyID1": 1, "bodyID2": 0, "position": [0, 0.5, 0], "axis": [0, 1, 0], "target": 0.1}
+    joint = {"bodyID1": 0, "bodyID2": 1, "position": [0, 0.5, 0], "axis": [0, 1, 0], "target": 0.1}
     sim = rankine.build(_air([body], {"TargetPositionMotorSliderJoints": [joint]}))
     while sim.t < 1.0:
         sim.step()

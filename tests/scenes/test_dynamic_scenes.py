@@ -38,9 +38,10 @@ def test_motor_scene_2_runs_unchanged_and_its_paddle_follows_the_target_sequence
     while sim.t < 0.5:
         sim.step()
     w = sim.bodies.body_states(sim.t)[1][3]
-    # targetSequence [0, -5, 1, 5, 2, -5]: -5 rad/s at t = 0 to 5 rad/s at t = 1, linear; body1 (the paddle)
-    # relative to body2 (the static tank) about +y
-    assert w[1] == pytest.approx(-5.0 + 10.0 * sim.t, abs=0.1)
+    # targetSequence [0, -5, 1, 5, 2, -5]: -5 rad/s at t = 0 to 5 rad/s at t = 1, linear, for body2 (the static
+    # tank) relative to body1 (the paddle), SPlisHSPlasH's convention: the paddle turns the other way about +y
+    # (in pysplishsplash 2.19, MotorScene's paddle turns at +6 rad/s for target -6)
+    assert w[1] == pytest.approx(5.0 - 10.0 * sim.t, abs=0.1)
     assert abs(w[0]) < 1e-6 and abs(w[2]) < 1e-6
 
 

@@ -31,15 +31,16 @@ the bodies have no ids; ``position`` and ``axis`` in world coordinates at t = 0)
 UniversalJoints (``axis1``, ``axis2``), SliderJoints, and the motors TargetVelocityMotorHingeJoints,
 TargetAngleMotorHingeJoints, TargetVelocityMotorSliderJoints, TargetPositionMotorSliderJoints with ``target``
 or ``targetSequence`` [t0, v0, t1, v1, ...] (linear between the points; ``repeatSequence`` repeats it with
-period t_last - t0). A joint's value is body1's motion relative to body2 (the angle from the start, the
-angular velocity about ``axis``). Joints form MuJoCo's kinematic tree: the dynamic body of a joint to a
-static body hangs from the world; of two dynamic bodies, body1 hangs from body2. Joint loops and joints to
-animated bodies are refused. Motors are MuJoCo actuators: velocity motors a velocity servo of gain
-kv = VELOCITY_GAIN M / bodyTimeStepSize (M the joint's inertia; the servo is implicit in MuJoCo's
-implicitfast integrator, so it is stable at any gain, reaches the target within a sub-step and holds it
-against a load torque L to within L / kv: at kv = M / bodyTimeStepSize a paddle in water ran 1.2 % slow),
-angle and position motors a critically damped servo with omega = MOTOR_OMEGA / bodyTimeStepSize (its
-stiffness is explicit in MuJoCo, so omega stays below the sub-step's rate).
+period t_last - t0). A joint's value is body2's motion relative to body1 (the angle from the start, the
+angular velocity about ``axis``), as in SPlisHSPlasH: with MotorScene's target -6 rad/s its paddle (bodyID1)
+turns at +6 rad/s about the axis relative to the tank (bodyID2), in pysplishsplash 2.19 and here. Joints form
+MuJoCo's kinematic tree: the dynamic body of a joint to a static body hangs from the world; of two dynamic
+bodies, body1 hangs from body2. Joint loops and joints to animated bodies are refused. Motors are MuJoCo
+actuators: velocity motors a velocity servo of gain kv = VELOCITY_GAIN M / bodyTimeStepSize (M the joint's
+inertia; the servo is implicit in MuJoCo's implicitfast integrator, so it is stable at any gain, reaches the
+target within a sub-step and holds it against a load torque L to within L / kv: at kv = M / bodyTimeStepSize a
+paddle in water ran 1.2 % slow), angle and position motors a critically damped servo with omega = MOTOR_OMEGA
+/ bodyTimeStepSize (its stiffness is explicit in MuJoCo, so omega stays below the sub-step's rate).
 
 Checkpoints hold MuJoCo's full integration state (mj_getState), so a resumed run continues bit for bit.
 
@@ -252,7 +253,10 @@ class DynamicBodies:
             d1, d2 = bodies[i1].isDynamic, bodies[i2].isDynamic
             if not (d1 or d2):
                 raise BodyModelError(f"{where}: neither body ({i1}, {i2}) is dynamic, so the joint has nothing to move")
-            child, other, sign = (i1, i2, 1.0) if d1 and (not d2 or i1 not in parent) else (i2, i1, -1.0)
+            # SPlisHSPlasH's convention: a joint's value is body2's motion relative to body1 (measured with
+            # pysplishsplash 2.19: MotorScene's paddle, bodyID1, on the static tank, bodyID2, with target -6
+            # turns at +6 rad/s about the axis); MuJoCo's hinge measures the child relative to its parent
+            child, other, sign = (i1, i2, -1.0) if d1 and (not d2 or i1 not in parent) else (i2, i1, 1.0)
             up = other if bodies[other].isDynamic else None
             if child in parent and parent[child] != up:
                 raise BodyModelError(f"{where}: RigidBodies.{child} is already jointed to another body; joint loops "

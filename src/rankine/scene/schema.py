@@ -451,8 +451,8 @@ class Joint(_Block):
     axis1: Vec3 = Field(default_factory=lambda: [1.0, 0.0, 0.0], description="universal joint: first axis")
     axis2: Vec3 = Field(default_factory=lambda: [0.0, 1.0, 0.0], description="universal joint: second axis")
     target: float = Field(0.0, description=(
-        "motors: target angular velocity [rad/s], angle [rad], velocity [m/s] or position [m] of body1 relative "
-        "to body2"))
+        "motors: target angular velocity [rad/s], angle [rad], velocity [m/s] or position [m] of body2 relative "
+        "to body1 (SPlisHSPlasH's convention)"))
     targetSequence: list[float] = Field(default_factory=list, description=(
         "motors: [t0, target0, t1, target1, ...], linear in between (overrides target)"))
     repeatSequence: bool = Field(False, description="repeat targetSequence with period t_last - t0")
