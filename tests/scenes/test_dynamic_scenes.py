@@ -102,3 +102,14 @@ def test_body_keys_without_dynamic_bodies_are_named_as_without_effect():
     loaded = load_scene(scene)
     assert any("without effect" in w and "RigidBodies.1.density" in w and "RigidBodies.1.restitution" in w
                for w in loaded.warnings)
+
+
+def test_motor_scene_turns_its_paddle_the_way_splishsplash_does(data_dir):
+    """MotorScene: TargetVelocityMotorHingeJoints {bodyID1: the paddle, bodyID2: the tank, axis +y, target -6}. In
+    pysplishsplash 2.19 the paddle turns at +6 rad/s about +y (measured: 6.000 at 0.1, 0.2 and 0.3 s). The paddle
+    hangs 0.05 m above the floor, closer than the contact gap at r = 0.05 m: the jointed tank must not hold it."""
+    sim = rankine.build(load_scene(data_dir / "scenes" / "MotorScene.json", {"Configuration.particleRadius": 0.05}))
+    while sim.t < 0.2:
+        sim.step()
+    w = sim.bodies.body_states(sim.t)[1][3]
+    np.testing.assert_allclose(w, [0.0, 6.0, 0.0], atol=1e-3)

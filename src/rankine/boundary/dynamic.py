@@ -204,14 +204,19 @@ class DynamicBodies:
                 world.append(f'<body name="body{i}" mocap="true" pos="{_fmt(v.mean(axis=0))}">'
                              f'<geom type="mesh" mesh="mesh{i}" {contact(rb)}/></body>')
                 self.mocap_center[i] = v.mean(axis=0)
-            elif rb.isWall or rb.mapInvert:
+            elif rb.isWall or rb.mapInvert:          # a static body of its own (no joint: welded to the world)
+                geoms = []
                 for k, p in enumerate(_prisms(v, f, WALL_THICKNESS_RADII * r, _outward(v, f))):
                     assets.append(f'<mesh name="wall{i}_{k}" vertex="{_fmt(p)}"/>')
-                    world.append(f'<geom type="mesh" mesh="wall{i}_{k}" {contact(rb)}/>')
+                    geoms.append(f'<geom type="mesh" mesh="wall{i}_{k}" {contact(rb)}/>')
+                world.append(f'<body name="static{i}">{"".join(geoms)}</body>')
             else:
                 assets.append(f'<mesh name="mesh{i}" vertex="{_fmt(v)}"/>')
-                world.append(f'<geom type="mesh" mesh="mesh{i}" {contact(rb)}/>')
+                world.append(f'<body name="static{i}"><geom type="mesh" mesh="mesh{i}" {contact(rb)}/></body>')
         parent, joint_of = self._tree(bodies)
+        # two bodies a joint connects do not collide (a paddle hinged to its tank, close to the floor)
+        name = {i: f"body{i}" if (rb.isDynamic or i in self.motions) else f"static{i}" for i, rb in enumerate(bodies)}
+        exclude = "".join(f'<exclude body1="{name[i1]}" body2="{name[i2]}"/>' for _, _, _, i1, i2 in self.joints)
 
         def body_xml(i: int, R_parent, p_parent) -> str:
             rb = bodies[i]
@@ -238,7 +243,8 @@ class DynamicBodies:
         g = _fmt(cfg.gravitation)
         return (f'<mujoco><compiler angle="radian"/><option timestep="{self.max_substep!r}" gravity="{g}" '
                 f'integrator="implicitfast" cone="elliptic"/>\n<asset>{"".join(assets)}</asset>\n'
-                f'<worldbody>\n{chr(10).join(world)}\n</worldbody>\n<actuator>{act}</actuator></mujoco>')
+                f'<worldbody>\n{chr(10).join(world)}\n</worldbody>\n<contact>{exclude}</contact>\n'
+                f'<actuator>{act}</actuator></mujoco>')
 
     def _tree(self, bodies):
         """The kinematic tree the joints make: child -> parent (a dynamic body or None for the world) and
