@@ -79,7 +79,7 @@ def run_rankine(scene: Path, until: float, radius: float | None) -> dict:
             "bodies_ms": statistics.median(bodies_ms),
             "bodies_share": statistics.median(b / s for b, s in zip(bodies_ms, step_ms)),
             "parts_ms": {k: statistics.median(v) for k, v in parts.items()}, "paths": paths,
-            "mass": {str(i): float(dyn.model.body_mass[dyn.bid[i]]) for i in dyn.dynamic}}
+            "mass": {str(i): dyn.mass(i) for i in dyn.dynamic}}
 
 
 def run_splishsplash(scene: Path, until: float, radius: float | None) -> dict:

@@ -41,7 +41,7 @@ def free_surface(sim, keep_out: float) -> float:
 def test_a_box_of_half_the_water_s_density_floats_half_submerged(solver):
     w, h, L = BOX
     sim = rankine.build(tank_with_box(500.0, solver))
-    assert sim.bodies.dynamic.model.body_mass[1] == pytest.approx(500.0 * w * h * L, rel=1e-6)
+    assert sim.bodies.dynamic.mass(1) == pytest.approx(500.0 * w * h * L, rel=1e-6)
     drafts, speeds = [], []
     while sim.t < 1.5:
         sim.step()
@@ -84,7 +84,7 @@ def test_a_body_thrown_into_resting_fluid_without_gravity_conserves_the_total_mo
                              {"shape": "sphere", "scale": [0.05, 0.05, 0.05], "translation": [-0.2, 0.0, 0.0],
                               "isDynamic": True, "density": 800, "velocity": [1.0, 0.0, 0.0]}]}
     sim = rankine.build(scene)
-    mass = float(sim.bodies.dynamic.model.body_mass[1])
+    mass = sim.bodies.dynamic.mass(1)
     pf, pb = _momentum(sim, mass)
     start = pb[0]
     assert start == pytest.approx(mass * 1.0) and abs(pf).max() < 1e-9

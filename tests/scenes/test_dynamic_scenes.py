@@ -22,7 +22,7 @@ def test_dam_break_with_objects_runs_unchanged_and_its_bodies_fall_freely_until_
         rb = loaded.scene.RigidBodies[i]
         v, f = load_mesh(data_dir / "models" / rb.geometryFile.split("/")[-1], "test")
         v = place(v, rb.translation, rb.scale, rb.rotationAxis, rb.rotationAngle)
-        assert dyn.model.body_mass[dyn.bid[i]] == pytest.approx(rb.density * abs(_volume(v, f)), rel=1e-6)
+        assert dyn.mass(i) == pytest.approx(rb.density * abs(_volume(v, f)), rel=1e-6)
     c0 = dyn.center_of_mass(1)
     while sim.t < 0.2:
         sim.step()

@@ -389,6 +389,10 @@ class DynamicBodies:
         x = d.xpos[self.bid[i]].copy()
         return x, quaternion(d.xmat[self.bid[i]].reshape(3, 3)), u + np.cross(w, x - c), w
 
+    def mass(self, i: int) -> float:
+        """Body i's mass [kg] (density x the closed mesh's volume)."""
+        return float(self.model.body_mass[self.bid[i]])
+
     def center_of_mass(self, i: int) -> np.ndarray:
         """Body i's centre of mass [m], world coordinates."""
         return self.data.xipos[self.bid[i]].copy()
