@@ -99,6 +99,15 @@ def performance(results: Path) -> Path | None:
     return out
 
 
+def _finish(fig, axs, results: Path, name: str, ncol: int) -> Path:
+    """The legend of the first panel under the panels, the figure saved as results/name.png."""
+    fig.legend(*axs[0].get_legend_handles_labels(), loc="lower center", ncol=ncol, frameon=False, fontsize=8)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    out = results / f"{name}.png"
+    fig.savefig(out, dpi=110)
+    return out
+
+
 def bodies(results: Path) -> Path | None:
     """bodies_dambreak.png from bodies_dambreak.json; None when there is no such file."""
     import matplotlib
@@ -124,11 +133,7 @@ def bodies(results: Path) -> Path | None:
     axs[1].set(xlabel="t [s]", ylabel="height y of the centre of mass [m]",
                title=f"rankine (solid, {rk['n_fluid']:,} particles) and SPlisHSPlasH 2.19 (dashed)")
     axs[1].title.set_fontsize(9)
-    fig.legend(*axs[0].get_legend_handles_labels(), loc="lower center", ncol=3, frameon=False, fontsize=8)
-    fig.tight_layout(rect=(0, 0.08, 1, 1))
-    out = results / "bodies_dambreak.png"
-    fig.savefig(out, dpi=110)
-    return out
+    return _finish(fig, axs, results, "bodies_dambreak", 3)
 
 
 def still_water(results: Path) -> Path | None:
@@ -158,11 +163,7 @@ def still_water(results: Path) -> Path | None:
     axs[2].set(xlabel="t [s]", ylabel="highest particle above the surface [r]", title="aim: 2 r (dotted)")
     for ax in axs:
         ax.title.set_fontsize(9)
-    fig.legend(*axs[0].get_legend_handles_labels(), loc="lower center", ncol=4, frameon=False, fontsize=8)
-    fig.tight_layout(rect=(0, 0.08, 1, 1))
-    out = results / "still_water.png"
-    fig.savefig(out, dpi=110)
-    return out
+    return _finish(fig, axs, results, "still_water", 4)
 
 
 def main(argv=None):
