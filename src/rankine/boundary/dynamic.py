@@ -84,7 +84,6 @@ class BodyModelError(ValueError):
 
 def restitution_damping(e: float) -> float:
     """The damping ratio zeta of a linear spring-damper whose rebound speed ratio is e."""
-    e = min(max(float(e), 0.0), 1.0)
     if e <= 0.0:
         return 1.0
     ln = -math.log(e)
@@ -138,11 +137,10 @@ class DynamicBodies:
         self.motions = motions
         self.max_substep = float(scene.Configuration.bodyTimeStepSize)
         self.dynamic = [i for i, rb in enumerate(scene.RigidBodies) if rb.isDynamic]
-        self.ranges = {}
+        self.ranges = {}                        # first sample and count (build refuses a body without samples)
         for i in self.dynamic:
             idx = np.nonzero(body_of == i)[0]
-            self.ranges[i] = (int(idx[0]), len(idx)) if len(idx) else (0, 0)
-        self.rest = {i: meshes[i] for i in self.dynamic}
+            self.ranges[i] = (int(idx[0]), len(idx))
         self.joints = joints
         self._actuators: list[str] = []
         self.motors: list = []                  # (joint, "velocity" or "position", MuJoCo joint name)
@@ -174,13 +172,12 @@ class DynamicBodies:
         for k, i in enumerate(self.dynamic):
             s, c = self.ranges[i]
             dyn[s:s + c] = k
-        self.dyn = backend.field(qd.i32, max(boundary.n, 1), self)
-        self.dyn.from_numpy(np.concatenate([dyn, np.full(max(boundary.n, 1) - boundary.n, -1, np.int32)]))
-        self.centers = backend.field(qd.f32, max(nd, 1), self, dim=3)
-        self.loads = backend.field(qd.i64, 6 * max(nd, 1), self)
-        self.last_loads = np.zeros((nd, 6))
+        self.dyn = backend.field(qd.i32, boundary.n, self)
+        self.dyn.from_numpy(dyn)
+        self.centers = backend.field(qd.f32, nd, self, dim=3)
+        self.loads = backend.field(qd.i64, 6 * nd, self)
+        self.last_loads = np.zeros((nd, 6))                        # the last step's loads [N, N m] (stats, tests)
         self.ms = {"loads": 0.0, "mujoco": 0.0, "place": 0.0}    # the last step's timings (benchmarks)
-        self.place()
 
     # -- the MuJoCo model ----------------------------------------------------------------------------
     def _mjcf(self, scene, meshes, r: float) -> str:
@@ -326,15 +323,13 @@ class DynamicBodies:
         mj, m, d = self.mj, self.model, self.data
         nd = len(self.dynamic)
         t0 = time.perf_counter()
-        if nd:
-            f, nb = sim.fluid, sim.neighbors
-            b = self.boundary.set
-            self.centers.from_numpy(np.asarray([d.xipos[self.bid[i]] for i in self.dynamic], np.float32))
-            self.loads.fill(0)
-            k1, w1, k2, w2 = sim.solver.applied_kappa(sim)
-            _kernel_body_loads(f.n, f["x"], f["m"], nb.fb.nbr, nb.fb.span, nb.fb.fw, b["x"], b["volume"], sim.rho0,
-                               k1, float(w1), k2, float(w2), self.dyn, self.centers, self.loads)
-            self.last_loads = self.loads.to_numpy()[:6 * nd].reshape(nd, 6).astype(np.float64) / LOAD_SCALE
+        f, nb, b = sim.fluid, sim.neighbors, self.boundary.set
+        self.centers.from_numpy(np.asarray([d.xipos[self.bid[i]] for i in self.dynamic], np.float32))
+        self.loads.fill(0)
+        k1, w1, k2, w2 = sim.solver.applied_kappa(sim)
+        _kernel_body_loads(f.n, f["x"], f["m"], nb.fb.nbr, nb.fb.span, nb.fb.fw, b["x"], b["volume"], sim.rho0,
+                           k1, float(w1), k2, float(w2), self.dyn, self.centers, self.loads)
+        self.last_loads = self.loads.to_numpy().reshape(nd, 6).astype(np.float64) / LOAD_SCALE
         t1 = time.perf_counter()
         n = max(1, math.ceil(sim.dt / self.max_substep - 1e-9))
         h = sim.dt / n
@@ -365,8 +360,6 @@ class DynamicBodies:
         b = self.boundary.set
         for i in self.dynamic:
             s, c = self.ranges[i]
-            if c == 0:
-                continue
             R, t, center, u, w = self._motion(i)
             _kernel_move(s, c, b["x0"], mat3(R.tolist()), vec3(*t), vec3(*center), vec3(*u), vec3(*w), b["x"], b["v"])
 
@@ -397,10 +390,10 @@ class DynamicBodies:
         """Body i's centre of mass [m], world coordinates."""
         return self.data.xipos[self.bid[i]].copy()
 
-    def posed_mesh(self, i: int):
+    def rigid_map(self, i: int):
+        """(R, t): body i's points are now at R x0 + t, x0 where they were at t = 0."""
         R, t, _, _, _ = self._motion(i)
-        v, f = self.rest[i]
-        return v @ R.T + t, f
+        return R, t
 
     # -- checkpoints -----------------------------------------------------------------------------------
     def state(self) -> dict:
@@ -408,7 +401,7 @@ class DynamicBodies:
         spec = mj.mjtState.mjSTATE_INTEGRATION
         s = np.zeros(mj.mj_stateSize(self.model, spec))
         mj.mj_getState(self.model, self.data, s, spec)
-        return {"mujoco": [float(c) for c in s], "loads": [[float(c) for c in row] for row in self.last_loads]}
+        return {"mujoco": [float(c) for c in s]}
 
     def load_state(self, meta: dict) -> None:
         mj = self.mj
@@ -417,9 +410,7 @@ class DynamicBodies:
         if len(s) != mj.mj_stateSize(self.model, spec):
             raise ValueError("the checkpoint's rigid-body state does not fit this scene's bodies")
         mj.mj_setState(self.model, self.data, s, spec)
-        mj.mj_forward(self.model, self.data)
-        self.last_loads = np.asarray(meta["loads"], float).reshape(len(self.dynamic), 6)
-        self.place()
+        mj.mj_forward(self.model, self.data)           # (the caller places the samples: KinematicBodies.move)
 
 
 def _rotation(rb):

@@ -257,5 +257,7 @@ class KinematicBodies:
             v, f = self.meshes[i]
             out[i] = (motion.pose(time).apply(v), f)
         for i in (self.dynamic.dynamic if self.dynamic is not None else ()):
-            out[i] = self.dynamic.posed_mesh(i)
+            R, t = self.dynamic.rigid_map(i)
+            v, f = self.meshes[i]
+            out[i] = (v @ R.T + t, f)
         return out

@@ -202,7 +202,7 @@ class DFSPH(PressureSolver):
     def applied_kappa(self, sim) -> tuple:
         # the divergence solve applied kappa^v over the last step's dt, the density solve kappa over this one's
         f = sim.fluid
-        return f["kappa_density"], 1.0, f["kappa_divergence"], getattr(self, "dt_divergence", sim.dt) / sim.dt
+        return f["kappa_density"], 1.0, f["kappa_divergence"], self.dt_divergence / sim.dt
 
     def solve(self, sim):
         f = sim.fluid

@@ -34,7 +34,7 @@ of the step), on the current velocities v and the length dt of the step just sim
   R4  v_i += s delta_u_i, s in [0, 1] the largest that keeps the energy R adds within the energy budget
       (``limitEnergy``): "step" (default), the smallest loss of the whole fluid's mechanical energy over the
       last BUDGET_STEPS refinement intervals (a per-particle ledger of m |v|^2 / 2 - m g . x after each
-      refinement, summed in fixed point); in a driven scene (emitters, sinks, animated bodies) the loss is
+      refinement, summed in fixed point); in a driven scene (emitters, sinks, animated or dynamic bodies) the loss is
       the sum of the neighbourhoods' losses, max(0, kernel average of the ledger), since there the net change
       includes the work put in; "particle", each particle at most the kernel average of what its
       neighbourhood lost; "none".
@@ -231,9 +231,9 @@ def _kernel_add_refinement(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.
 
 
 def driven_scene(sim) -> bool:
-    """Whether something drives the fluid (emitters or sinks, animated bodies): then the whole fluid's net change
-    of energy is the work put in less the loss, not the loss, and the "step" budget sums the losses of the
-    neighbourhoods that lost energy instead."""
+    """Whether something drives the fluid (emitters or sinks, animated or dynamic bodies): then the whole fluid's
+    net change of energy is the work put in less the loss, not the loss, and the "step" budget sums the losses of
+    the neighbourhoods that lost energy instead."""
     return (sim.sources is not None and sim.sources.drives()) or bool(sim.bodies)
 
 
