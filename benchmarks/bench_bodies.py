@@ -1,18 +1,19 @@
-"""Dynamic rigid bodies on SPlisHSPlasH's DamBreakWithObjects: the coupling's cost and the bodies' paths in both codes.
+"""Dynamic rigid bodies on SPlisHSPlasH's DamBreakWithObjects: the coupling's cost and the bodies' paths in both
+codes.
 
     python -m benchmarks bodies [--until 3.0] [--radius R] [--skip-splishsplash]
 
 The scene file ships with SPlisHSPlasH 2.19 (pysplishsplash's data/Scenes); both codes run it unchanged (rankine at
-``--radius`` if given, which changes both). Four bodies: the tank (a wall), a sphere (200 kg/m^3), a cylinder
-(700 kg/m^3) and a torus (100 kg/m^3), dropped into a dam break. Each code reports the centre of mass of every
-dynamic body at every step; rankine also the share of its step spent in the coupling (the ``bodies`` stage: the
-fluid's loads on the bodies, MuJoCo's sub-steps, placing the samples, the boundary grid). SPlisHSPlasH uses the
-scene's own boundary method (2: Bender et al. 2019 volume maps) and its own rigid-body solver; rankine samples
-the bodies with Akinci et al. 2012 particles and runs MuJoCo. The paths are compared, not expected to agree:
-a dam break is chaotic, and the two codes differ in boundary method, contacts and collision shapes.
+``--radius`` if given, which changes both). Four bodies: the tank (a wall), a sphere (200 kg/m^3), a cylinder (700
+kg/m^3) and a torus (100 kg/m^3), dropped into a dam break. Each code reports the centre of mass of every dynamic
+body every SAMPLE_S = 0.01 s of simulated time; rankine also the share of its step spent in the coupling (the
+``bodies`` stage: the fluid's loads on the bodies, MuJoCo's sub-steps, placing the samples, the boundary grid).
+SPlisHSPlasH uses the scene's own boundary method (2: Bender et al. 2019 volume maps) and its own rigid-body
+solver; rankine samples the bodies with Akinci et al. 2012 particles and runs MuJoCo. The paths are compared, not
+expected to agree: a dam break is chaotic, and the two codes differ in boundary method, contacts and collision
+shapes.
 
-Writes benchmarks/results/bodies_dambreak.json; ``python -m benchmarks plot`` draws bodies_dambreak.png.
-"""
+Writes benchmarks/results/bodies_dambreak.json; ``python -m benchmarks plot`` draws bodies_dambreak.png."""
 from __future__ import annotations
 
 import argparse
@@ -31,16 +32,18 @@ SPLISH = r'''
 import json, os, sys, time
 import pysplishsplash as sph
 from pysplishsplash import Exec
-until = float(sys.argv[2])
-state = {"t0": time.perf_counter(), "paths": {}}
+until, sample = float(sys.argv[2]), float(sys.argv[4])
+state = {"t0": time.perf_counter(), "paths": {}, "next": 0.0}
 def cb():
     sim = sph.Simulation.getCurrent()
     t = sph.TimeManager.getCurrent().getTime()
-    for k in range(sim.numberOfBoundaryModels()):
-        rb = sim.getBoundaryModel(k).getRigidBodyObject()
-        if rb.isDynamic():
-            p = rb.getPosition()
-            state["paths"].setdefault(str(k), []).append([t, float(p[0]), float(p[1]), float(p[2])])
+    if t >= state["next"] - 1e-9:                  # every `sample` seconds of simulated time
+        state["next"] += sample
+        for k in range(sim.numberOfBoundaryModels()):
+            rb = sim.getBoundaryModel(k).getRigidBodyObject()
+            if rb.isDynamic():
+                p = rb.getPosition()
+                state["paths"].setdefault(str(k), []).append([t, float(p[0]), float(p[1]), float(p[2])])
     if t >= until - 1e-9:
         print("RESULT", json.dumps({"wall_s": time.perf_counter() - state["t0"], "paths": state["paths"]}), flush=True)
         os._exit(0)          # pysplishsplash 2.19 segfaults in its teardown
@@ -49,6 +52,9 @@ base.init(sceneFile=sys.argv[1], useGui=False, outputDir=sys.argv[3], stopAt=unt
 base.setTimeStepCB(cb)
 base.run()
 '''
+
+
+SAMPLE_S = 0.01          # the paths are recorded at this interval of simulated time [s]
 
 
 def shipped_scene() -> Path:
@@ -64,11 +70,13 @@ def run_rankine(scene: Path, until: float, radius: float | None) -> dict:
     dyn = sim.bodies.dynamic
     paths = {str(i): [] for i in dyn.dynamic}
     step_ms, bodies_ms, parts = [], [], {"loads": [], "mujoco": [], "place": []}
-    t0 = time.perf_counter()
+    t0, sample = time.perf_counter(), 0.0
     while sim.t < until - 1e-9:
         st = sim.step()
-        for i in dyn.dynamic:
-            paths[str(i)].append([sim.t, *map(float, dyn.center_of_mass(i))])
+        if sim.t >= sample - 1e-9:
+            sample += SAMPLE_S
+            for i in dyn.dynamic:
+                paths[str(i)].append([sim.t, *map(float, dyn.center_of_mass(i))])
         if sim.step_count > 10:                              # after the kernels' first compilation
             step_ms.append(st["step_ms"])
             bodies_ms.append(st["ms_bodies"])
@@ -92,8 +100,8 @@ def run_splishsplash(scene: Path, until: float, radius: float | None) -> dict:
     out = tempfile.mkdtemp(prefix="rk_bodies_")
     env = dict(os.environ, LD_PRELOAD="/lib/x86_64-linux-gnu/libGLdispatch.so.0")
     try:
-        p = subprocess.run([sys.executable, "-c", SPLISH, str(src), str(until), out], capture_output=True, text=True,
-                           env=env, timeout=4 * 3600)
+        p = subprocess.run([sys.executable, "-c", SPLISH, str(src), str(until), out, str(SAMPLE_S)],
+                           capture_output=True, text=True, env=env, timeout=4 * 3600)
     finally:
         if src != scene:
             src.unlink(missing_ok=True)
