@@ -6,6 +6,7 @@
     python -m benchmarks soak [options]              a long run's memory, open files and step time
     python -m benchmarks bodies [options]            dynamic bodies on DamBreakWithObjects, against SPlisHSPlasH
     python -m benchmarks still-water [options]       a tank at rest at the scene's own step, against SPlisHSPlasH
+    python -m benchmarks lobovsky [options]          the Lobovsky dam break wall pressure, both codes and the experiment
     python -m benchmarks compat [options]            which of SPlisHSPlasH's scene files run (docs/compatibility.md)
     python -m benchmarks gpu time SCENE [options]    a scene timed on CUDA (what gpu.sh runs)
     python -m benchmarks figures FIG --out DIR       the paper's Fig. 2, 3 or 4: runs, grid, curves, movies
@@ -25,7 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 COMMANDS = {"vs-splishsplash": "bench_vs_splishsplash", "turbulence": "bench_turbulence", "scenes": "bench_scenes",
             "soak": "soak", "compat": "compat_splishsplash", "bodies": "bench_bodies",
-            "still-water": "bench_still_water", "gpu": "gpu_check",
+            "still-water": "bench_still_water", "lobovsky": "bench_lobovsky", "gpu": "gpu_check",
             "plot": "plot_results", "figures": "paper_figures"}
 
 

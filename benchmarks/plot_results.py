@@ -14,6 +14,8 @@ file is there.
 still_water.png: the rms speed, the solver iterations and the highest particle above the surface over time, of
 rankine and SPlisHSPlasH on the still-water tank, from still_water.json (bench_still_water.py); drawn when that
 file is there.
+lobovsky.png: the pressure at sensors 1, 3 and 4 of the Lobovsky dam break in both codes and in the experiment,
+from lobovsky.json (bench_lobovsky.py); drawn when that file is there.
 """
 from __future__ import annotations
 
@@ -166,12 +168,41 @@ def still_water(results: Path) -> Path | None:
     return _finish(fig, axs, results, "still_water", 4)
 
 
+def lobovsky(results: Path) -> Path | None:
+    """lobovsky.png from lobovsky.json: each code's sensors (averaged over 0.1 in T) and the experiment's curves."""
+    import matplotlib
+    import matplotlib.figure
+    import numpy as np
+
+    from bench_lobovsky import HEIGHTS, experiment, smoothed
+
+    path = results / "lobovsky.json"
+    if not path.exists():
+        return None
+    doc = load(path)
+    exp = experiment()
+    fig = matplotlib.figure.Figure(figsize=(12, 3.8))
+    axs = fig.subplots(1, len(exp), sharey=True)
+    grid = np.arange(0.05, 7.0, 0.01)
+    for ax, (s, d) in zip(axs, exp.items()):
+        ax.plot(d[:, 0], d[:, 1], color="k", lw=1.6, label="experiment (Lobovsky et al. 2014)")
+        for k, (name, run) in enumerate(doc["results"].items()):
+            if run.get("rows"):
+                a = np.array(run["rows"])
+                ax.plot(grid, smoothed(a[:, 0], a[:, s], grid), color=f"C{k}", lw=1,
+                        label=f"{name} ({run['n']:,} particles)")
+        ax.set(xlabel="T = t sqrt(g / H)", title=f"sensor {s}, {1000 * HEIGHTS[s - 1]:g} mm above the bed")
+        ax.title.set_fontsize(9)
+    axs[0].set_ylabel("P = p / (rho g H)")
+    return _finish(fig, axs, results, "lobovsky", 4)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m benchmarks plot", description=__doc__.splitlines()[0])
     ap.add_argument("--results", default=str(HERE / "results"))
     results = Path(ap.parse_args(argv).results)
     print(turbulence(results))
-    for extra in (performance(results), bodies(results), still_water(results)):
+    for extra in (performance(results), bodies(results), still_water(results), lobovsky(results)):
         if extra is not None:
             print(extra)
 

@@ -88,3 +88,10 @@ def test_tank_at_rest_stays_at_rest_at_the_scenes_own_5_ms_step(solver, data_dir
     ratio = p[inner] / (1000.0 * G * (surface - x[inner, 1]))
     assert abs(ratio.mean() - 1.0) < 0.03, ratio.mean()
     assert math.sqrt(((ratio - 1.0) ** 2).mean()) < 0.06
+    # what sensors flush with the walls read: the floor carries the water's weight, rho g H at its centre (a
+    # uniform load: 2 %), a side wall rho g (H - y) (5 %: the particles' layering modulates it over a spacing)
+    ys = np.array([0.1, 0.2, 0.3])
+    floor = sim.wall_pressure([[0.0, 0.0, 0.0]], [0.0, 1.0, 0.0])[0] / (1000.0 * G * surface)
+    side = sim.wall_pressure([[0.2, y, 0.0] for y in ys], [-1.0, 0.0, 0.0]) / (1000.0 * G * (surface - ys))
+    assert abs(floor - 1.0) < 0.02, floor
+    assert np.all(np.abs(side - 1.0) < 0.05), side

@@ -7,7 +7,7 @@ import pytest
 import rankine
 from rankine.scene.load import SceneError, builtin_scenes, load_scene
 
-CI_RADIUS = {"dam_break": 0.04, "hydrostatic_tank": 0.025, "martin_moyce": 0.00476}
+CI_RADIUS = {"dam_break": 0.04, "hydrostatic_tank": 0.025, "martin_moyce": 0.00476, "lobovsky_2014": 0.015}
 PAPER_SCENES = {"tunnel_hemisphere", "propeller", "stirring"}     # tests/scenes/test_paper_scenes.py
 
 

@@ -136,12 +136,13 @@ def _kernel_warm_start(n: qd.i32, x: qd.template(), v: qd.template(), m: qd.temp
 
 
 @qd.kernel
-def _kernel_pressure(n: qd.i32, density: qd.template(), divergence: qd.template(), rho: qd.template(),
+def _kernel_pressure(n: qd.i32, density: qd.template(), divergence: qd.template(), w: qd.f32, rho: qd.template(),
                      p: qd.template(), serial: qd.template()):
-    # both solves apply v -= dt a_p(kappa) in the step: the pressure of the step is their sum x rho^2
+    # the density solve applies dt a_p(kappa) in the step and the divergence solve dt_divergence a_p(kappa^v):
+    # the pressure of the step (its mean over dt) is (kappa + w kappa^v) rho^2, w = dt_divergence / dt
     qd.loop_config(serialize=serial)
     for i in range(n):
-        p[i] = (density[i] + divergence[i]) * rho[i] * rho[i]
+        p[i] = (density[i] + w * divergence[i]) * rho[i] * rho[i]
 
 
 @register("pressure", "dfsph")
@@ -210,7 +211,8 @@ class DFSPH(PressureSolver):
             return
         it, avg, worst = self._iterate(sim, "kappa_density", False, self.p.maxError / 100.0 * sim.rho0,
                                        self.p.minIterations, self.p.maxIterations)
-        _kernel_pressure(f.n, f["kappa_density"], f["kappa_divergence"], f["rho"], f["p"], backend.serial(f.n))
+        _kernel_pressure(f.n, f["kappa_density"], f["kappa_divergence"], self.dt_divergence / sim.dt, f["rho"], f["p"],
+                         backend.serial(f.n))
         self.stats["pressure_iterations"] = it
         self.stats["density_error_avg"] = 100.0 * avg / sim.rho0
         self.stats["density_error_max"] = 100.0 * worst / sim.rho0

@@ -37,7 +37,7 @@ CORE_FIELDS = (
     FieldSpec("m", persistent=True, unit="kg", doc="mass"),
     FieldSpec("rho", export="density", unit="kg/m^3", doc="SPH density"),
     FieldSpec("V", unit="m^3", doc="particle volume m / rho, set with the density"),
-    FieldSpec("p", export="pressure", unit="Pa", doc="pressure of the density solve"),
+    FieldSpec("p", export="pressure", unit="Pa", doc="the step's pressure (for DFSPH both solves' share)"),
     FieldSpec("id", dtype="i32", persistent=True, export="id", doc="particle id (stable across sorting)"),
 )
 
@@ -233,6 +233,23 @@ class Simulation:
 
     def pressures(self) -> np.ndarray:
         return self.fluid.numpy("p")
+
+    def fluid_pressure(self, points) -> np.ndarray:
+        """The fluid's pressure [Pa] at each point ((n, 3), m): the Shepard average over the kernel support,
+        0 where no fluid is within it. Next to a wall it reads high; use wall_pressure there (post.probes)."""
+        from ..post.probes import fluid_pressure_at
+        volume = self.fluid.numpy("m") / self.fluid.numpy("rho")
+        return fluid_pressure_at(self.positions(), self.pressures(), volume, points, self.h)
+
+    def wall_pressure(self, centers, normals, radius: float | None = None) -> np.ndarray:
+        """What pressure sensors flush with a wall read [Pa]: the fluid's normal force on the wall's boundary
+        samples within ``radius`` [m] (default h / 2) of each of ``centers`` ((n, 3), points on the walls'
+        faces; ``normals`` (3,) or (n, 3) pointing into the fluid) over their area (post.probes)."""
+        from ..post.probes import wall_pressure_at
+        f, b = self.fluid, self.boundary.set
+        return wall_pressure_at(self.positions(), f.numpy("m"), f.numpy("rho"), self.pressures(), b.numpy("x"),
+                                b.numpy("volume"), self.rho0, centers, normals,
+                                self.h / 2 if radius is None else radius, self.h)
 
     def ids(self) -> np.ndarray:
         return self.fluid.numpy("id")
