@@ -48,8 +48,8 @@ def experiment() -> dict[int, np.ndarray]:
 
 
 def smoothed(T, P, grid):
-    k = int(round(0.1 / (grid[1] - grid[0])))
-    return np.convolve(np.interp(grid, T, P), np.ones(k) / k, mode="same")
+    k = np.ones(int(round(0.1 / (grid[1] - grid[0]))))
+    return np.convolve(np.interp(grid, T, P), k, mode="same") / np.convolve(np.ones(len(grid)), k, mode="same")
 
 
 def compare(rows: list) -> dict:

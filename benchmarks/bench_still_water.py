@@ -1,6 +1,7 @@
 """Still water at the scene's own time step, rankine beside SPlisHSPlasH 2.19 on the same scene file.
 
     python -m benchmarks still-water [--until 3.0] [--solvers dfsph,iisph] [--skip-splishsplash]
+    python -m benchmarks still-water --dam-break [--until 8.0] [--solvers dfsph,iisph] [--radius 0.01]
 
 The tank a new user builds from SPlisHSPlasH's examples: 0.38 x 0.5 x 0.22 m of water a radius short of the
 side walls of a 0.4 x 0.8 x 0.24 m box (UnitBox.obj, a wall), r = 0.01 m, standard viscosity 0.01 m^2/s,
@@ -14,6 +15,20 @@ wall onto it: snapToWalls). Every step each code reports
 * the highest particle above the water's initial surface, in particle radii.
 
 Writes benchmarks/results/still_water.json; ``python -m benchmarks plot`` draws still_water.png.
+
+``--dam-break`` runs rankine's built-in ``dam_break`` (a 0.5 x 0.8 x 0.6 m column in a 1.6 x 1.0 x 0.6 m tank, r =
+0.01 m, 30,000 particles, CFL step capped at 5 ms) to 8 s and, every 0.25 s from 2 s, measures how still the water
+is once the wave has broken. The tank's first standing wave (period about 2.2 s) is still swinging then: in real
+water it would take minutes to decay, so the water cannot be at rest. What is measured separates it from noise:
+
+* the rms speed over sqrt(g H) (H the mean depth), split into the large-scale flow (the velocity averaged over a
+  sphere of radius 2h, h = 4 r the kernel's support) and the particle-scale rest (v minus that average);
+* the largest distance from a particle to its nearest neighbour, in r (a particle thrown more than 2 r above the
+  surface is more than 4 r from every other);
+* the exported pressure over rho g (eta - y) of the particles more than 2 h from the walls and the local surface
+  eta (the top of the particles in each 2h x 2h column), mean and RMS of the ratio.
+
+Writes benchmarks/results/dam_break_calm.json.
 """
 from __future__ import annotations
 
@@ -122,13 +137,76 @@ def summary(res: dict, after: float) -> dict:
             "above_max": max(r[3] for r in rows)}
 
 
+def calm(sim) -> dict:
+    """The stillness measures of the docstring for the current state of a dam_break simulation."""
+    import numpy as np
+    from scipy.spatial import cKDTree
+
+    from rankine.kernels.cubic_spline import w_np
+    x, v, p, r, h = sim.positions(), sim.velocities(), sim.pressures(), sim.r, sim.h
+    tree = cKDTree(x)
+    nearest = tree.query(x, k=2)[0][:, 1]
+    smooth = np.zeros_like(v)
+    for i, near in enumerate(tree.query_ball_point(x, 2 * h)):
+        w = w_np(np.linalg.norm(x[near] - x[i], axis=1), 2 * h)
+        smooth[i] = (w[:, None] * v[near]).sum(0) / w.sum()
+    cells = [tuple(c) for c in np.floor(x[:, [0, 2]] / (2 * h)).astype(int)]
+    top: dict = {}
+    for c, y in zip(cells, x[:, 1]):
+        top[c] = max(top.get(c, -1.0), y)
+    eta = np.array([top[c] for c in cells]) + r
+    H = float(np.mean(list(top.values()))) + r
+    lo, hi = sim.boundary.set.numpy("x").min(0), sim.boundary.set.numpy("x").max(0)
+    inner = (np.all(x[:, [0, 2]] > lo[[0, 2]] + 2 * h, axis=1) & np.all(x[:, [0, 2]] < hi[[0, 2]] - 2 * h, axis=1)
+             & (x[:, 1] > 2 * h) & (x[:, 1] < eta - 2 * h))
+    ratio = p[inner] / (1000.0 * G * (eta[inner] - x[inner, 1]))
+    u = math.sqrt(G * H)
+    rms = lambda a: float(np.sqrt((a ** 2).sum(1).mean())) / u  # noqa: E731
+    return {"t": sim.t, "H": H, "rms": rms(v), "rms_large": rms(smooth), "rms_particle": rms(v - smooth),
+            "nearest_max_r": float(nearest.max() / r), "p_mean": float(ratio.mean()),
+            "p_rms": float(np.sqrt(((ratio - 1.0) ** 2).mean())), "n_inner": int(inner.sum()),
+            "surface_range": [float(eta.min()), float(eta.max())]}
+
+
+def run_dam_break(solver: str, radius: float, until: float) -> dict:
+    import rankine
+    sim = rankine.build("dam_break", {"Configuration.particleRadius": radius, "Configuration.simulationMethod": solver})
+    rows, t0, nxt = [], time.perf_counter(), 2.0
+    while sim.t < until - 1e-9:
+        sim.step()
+        if sim.t >= nxt - 1e-9:
+            rows.append(calm(sim))
+            nxt += 0.25
+    return {"solver": solver, "n": sim.fluid.n, "radius": radius, "rows": rows, "wall_s": time.perf_counter() - t0}
+
+
+def main_dam_break(a) -> int:
+    results = [run_dam_break(s, a.radius, a.until) for s in a.solvers.split(",")]
+    print(f"built-in dam_break, r = {a.radius} m, from 2 s to {a.until:g} s every 0.25 s (rms speeds over sqrt(g H)):")
+    print("| solver | t [s] | rms speed | large-scale | particle-scale | farthest nearest neighbour [r] "
+          "| p / rho g (eta - y): mean, RMS |")
+    print("|---|---|---|---|---|---|---|")
+    for res in results:
+        for row in res["rows"][::2]:                                     # every 0.5 s in the table
+            print(f"| {res['solver'].upper()} | {row['t']:.2f} | {row['rms']:.4f} | {row['rms_large']:.4f} | "
+                  f"{row['rms_particle']:.4f} | {row['nearest_max_r']:.2f} | {row['p_mean']:.3f}, {row['p_rms']:.3f} |")
+    save("dam_break_calm", vars(a), results)
+    return 0
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m benchmarks still-water")
     ap.add_argument("--until", type=float, default=3.0, help="simulated time [s]")
     ap.add_argument("--solvers", default="dfsph,iisph")
     ap.add_argument("--after", type=float, default=1.5, help="the summary's window starts here [s]")
     ap.add_argument("--skip-splishsplash", action="store_true")
+    ap.add_argument("--dam-break", action="store_true", help="the built-in dam break's stillness after it settles")
+    ap.add_argument("--radius", type=float, default=0.01, help="--dam-break: particle radius [m]")
     a = ap.parse_args(argv)
+    if a.dam_break:
+        if a.until == 3.0:
+            a.until = 8.0
+        return main_dam_break(a)
     tmp = Path(tempfile.mkdtemp(prefix="rk_still_scene_"))
     shutil.copy(BOX, tmp / "UnitBox.obj")
     results = []

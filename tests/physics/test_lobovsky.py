@@ -39,9 +39,8 @@ def _experiment():
 
 
 def _smoothed(T, P, grid):
-    Pi = np.interp(grid, T, P)
-    k = int(round(0.1 / (grid[1] - grid[0])))
-    return np.convolve(Pi, np.ones(k) / k, mode="same")
+    k = np.ones(int(round(0.1 / (grid[1] - grid[0]))))          # a moving mean over 0.1 in T
+    return np.convolve(np.interp(grid, T, P), k, mode="same") / np.convolve(np.ones(len(grid)), k, mode="same")
 
 
 @pytest.mark.slow
