@@ -5,11 +5,11 @@ against the experiment.
 
 The built-in scene ``lobovsky_2014`` (the experiment's 1610 x 600 x 150 mm tank, a 600 x 300 x 150 mm column, dry
 bed, Akinci walls, CFL step capped at 1 ms, maxError 0.05 %), run to T = t sqrt(g / H) = 7. Every step both codes
-read the sensors at 3, 15, 30 and 80 mm above the bed on the downstream wall's centre line with the same function
-(rankine.post.probes.wall_pressure_at: the fluid's normal force on the wall's boundary samples within h / 2 of
-the sensor over their area). For SPlisHSPlasH the force uses its stored DFSPH multipliers, which hold the applied
-k = rho0 p / rho^2 times dt^2 (density solve) and times dt (divergence solve); its block is inset 1.5 r from the
-walls: touching them, its first step throws the water up at 6-9 m/s. The summary per sensor, on the signal
+read the scene's PressureSensors (3, 15, 30 and 80 mm above the bed on the downstream wall's centre line) with the
+same function (rankine.post.probes.wall_pressure_at: the fluid's normal force on the wall's boundary samples within
+h / 2 of the sensor over their area). For SPlisHSPlasH the force uses its stored DFSPH multipliers, which hold the
+applied k = rho0 p / rho^2 times dt^2 (density solve) and times dt (divergence solve); its block is inset 1.5 r from
+the walls: touching them, its first step throws the water up at 6-9 m/s. The summary per sensor, on the signal
 averaged over 0.1 in T (the experiment's curves are medians of many repetitions):
 
 * the impact: the first T at which P = p / (rho g H) passes 0.3, against the experiment's;
@@ -37,9 +37,9 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data" / "validation" / "lobovsky_2014_h300_pressure.csv"
 SCENE = ROOT / "src" / "rankine" / "scenes" / "lobovsky_2014.json"
 H, G, RHO0 = 0.3, 9.81, 1000.0
-HEIGHTS = (0.003, 0.015, 0.03, 0.08)          # sensors 1-4 [m]
+SENSORS = [[s["position"], s["normal"]] for s in json.loads(SCENE.read_text())["PressureSensors"]]   # sensors 1-4
+HEIGHTS = tuple(c[1] for c, _ in SENSORS)     # above the bed [m]
 T_END = 7.0
-SENSORS = [[[1.61, y, 0.075], [-1.0, 0.0, 0.0]] for y in HEIGHTS]
 
 
 def experiment() -> dict[int, np.ndarray]:
@@ -74,11 +74,10 @@ def run_rankine(radius: float, solver: str) -> dict:
     import rankine
     sim = rankine.build("lobovsky_2014", {"Configuration.particleRadius": radius,
                                           "Configuration.simulationMethod": solver})
-    centers, normals = [c for c, _ in SENSORS], [n for _, n in SENSORS]
     rows, t0 = [], time.perf_counter()
     while sim.t < T_END * np.sqrt(H / G):
         sim.step()
-        p = sim.wall_pressure(centers, normals) / (RHO0 * G * H)
+        p = sim.read_sensors() / (RHO0 * G * H)
         rows.append([round(sim.t * np.sqrt(G / H), 5)] + [round(float(v), 4) for v in p])
     return {"n": sim.fluid.n, "rows": rows, "wall_s": time.perf_counter() - t0}
 

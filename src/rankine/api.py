@@ -94,7 +94,7 @@ def end_condition(loaded, until=None, steps=None) -> tuple[float | None, int | N
 def _clear_outputs(out: Path) -> None:
     for name in ("frames", "checkpoints"):
         shutil.rmtree(out / name, ignore_errors=True)
-    for name in ("stats.csv", "bodies.csv", "failed_state.vtu", "preview.png", "run.json"):
+    for name in ("stats.csv", "bodies.csv", "sensors.csv", "failed_state.vtu", "preview.png", "run.json"):
         (out / name).unlink(missing_ok=True)
 
 
@@ -178,7 +178,7 @@ def _run(loaded, out: Path, until, steps, callbacks, force, preview, resume, sto
                 "steps_target": None if steps is None else sim.step_count + steps, "status": "running"}
     _write_run(out, run_info)
     cfg = sim.config
-    writers = standard_writers(out, sim, next_frame)
+    writers = standard_writers(out, sim, next_frame, resumed=bool(resume))
     saver = checkpoint.CheckpointWriter(out, digest, checkpoint_interval(cfg), cfg.checkpointWallInterval,
                                         cfg.checkpointKeep, frames=writers[1])
     tail = [stop] if stop is not None else []

@@ -8,6 +8,8 @@ OUT/frames/bodies_NNNNN.vtu    the body meshes posed at frame k's time (only wit
 OUT/bodies.csv                 per frame, every rigid body's pose and velocity: time, body (its index in
                                RigidBodies), x, y, z (its translation point, moved) [m], qw, qx, qy, qz
                                (orientation), vx, vy, vz [m/s], wx, wy, wz [rad/s]
+OUT/sensors.csv                one row per step with the scene's PressureSensors: time [s], then each sensor's
+                               reading [Pa] under its name
 OUT/frames/particles.pvd       ParaView collection of the frames with their simulated times
                                (bodies.pvd likewise)
 OUT/boundary.vtu               the wall/obstacle meshes as placed (triangles)
@@ -244,6 +246,34 @@ class AppendedFile:
         self._f.close()
 
 
+class SensorWriter:
+    """sensors.csv: one row per step, the time and every PressureSensor's reading [Pa] (Simulation.read_sensors),
+    each row whole or not at all; a resumed run keeps the rows up to its checkpoint's time."""
+
+    def __init__(self, out: Path, resumed: bool):
+        self.path = Path(out) / "sensors.csv"
+        self.resumed = resumed
+        self._file: AppendedFile | None = None
+
+    def on_start(self, sim):
+        header = ",".join(["time"] + [s["name"] for s in sim.sensors])
+        kept = []
+        if self.resumed and self.path.exists():
+            kept = [ln for ln in _read_lines(self.path)[1:]
+                    if ln.count(",") == header.count(",") and float(ln.split(",", 1)[0]) <= sim.t]
+        with atomic(self.path) as tmp:
+            tmp.write_text(header + "\n" + "".join(line + "\n" for line in kept))
+        self._file = AppendedFile(self.path)
+
+    def on_step(self, sim, stats):
+        self._file.append(",".join([repr(float(sim.t))] + [f"{v + 0.0:.9g}" for v in sim.read_sensors()]) + "\n")
+
+    def on_end(self, sim):
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+
 class StatsWriter:
     """stats.csv, one row per step, each row written whole or not at all (AppendedFile)."""
 
@@ -294,10 +324,11 @@ def write_static(out: Path, sim) -> None:
             write_points_vtu(tmp, b.numpy("x"), {"volume": b.numpy("volume"), "body": b.numpy("body")})
 
 
-def standard_writers(out: Path, sim, next_frame: int | None = None) -> list:
-    """stats.csv and frames (``next_frame``: the counter of a resumed run)."""
+def standard_writers(out: Path, sim, next_frame: int | None = None, resumed: bool = False) -> list:
+    """stats.csv, frames (``next_frame``: the counter of a resumed run) and, with PressureSensors, sensors.csv."""
     cfg = sim.config
     attrs = [a.strip() for a in cfg.particleAttributes.split(";") if a.strip()]
     return [StatsWriter(out),
             FrameWriter(out, cfg.dataExportFPS, vtk=cfg.enableVTKExport, bgeo=cfg.enablePartioExport,
-                        ply=cfg.enablePLYExport, attributes=attrs, next_frame=next_frame)]
+                        ply=cfg.enablePLYExport, attributes=attrs, next_frame=next_frame),
+            *([SensorWriter(out, resumed)] if sim.sensors else [])]

@@ -25,13 +25,21 @@ from scipy.spatial import cKDTree
 from ..kernels.cubic_spline import grad_w_np, w_np
 
 
+def _near(x: np.ndarray, points: np.ndarray, reach: float) -> np.ndarray:
+    """Indices of the particles within the bounding box of ``points`` grown by ``reach`` (so that the tree is
+    built on the few particles around the sensors, not on all of them)."""
+    lo, hi = points.min(0) - reach, points.max(0) + reach
+    return np.where(np.all((x >= lo) & (x <= hi), axis=1))[0]
+
+
 def fluid_pressure_at(x: np.ndarray, p: np.ndarray, volume: np.ndarray, points, h: float) -> np.ndarray:
     points = np.atleast_2d(np.asarray(points, dtype=np.float64))
     out = np.zeros(len(points))
-    if len(x) == 0:
+    idx = _near(x, points, h)
+    if len(idx) == 0:
         return out
-    tree = cKDTree(x)
-    for k, near in enumerate(tree.query_ball_point(points, h)):
+    x, p, volume = x[idx], p[idx], volume[idx]
+    for k, near in enumerate(cKDTree(x).query_ball_point(points, h)):
         if near:
             wv = w_np(np.linalg.norm(x[near] - points[k], axis=1), h) * volume[near]
             if wv.sum() > 0.0:
@@ -59,20 +67,22 @@ def wall_samples(xb: np.ndarray, center, normal, radius: float, depth: float) ->
     return near[np.abs(bins - layer) <= 1]
 
 
-def wall_pressure_at(x, m, rho, p, xb, volume_b, rho0: float, centers, normals, radius: float, h: float) -> np.ndarray:
+def wall_pressure_at(x, m, rho, p, xb, volume_b, rho0: float, centers, normals, radius, h: float) -> np.ndarray:
     """One reading [Pa] per sensor: ``centers`` (n, 3) on the walls' faces, ``normals`` (one (3,) for all, or
-    (n, 3)) pointing into the fluid."""
+    (n, 3)) pointing into the fluid, ``radius`` [m] one for all or one per sensor."""
     centers = np.atleast_2d(np.asarray(centers, dtype=np.float64))
     normals = np.broadcast_to(np.asarray(normals, dtype=np.float64), centers.shape)
-    kappa = p / (rho * rho)
+    radii = np.broadcast_to(np.asarray(radius, dtype=np.float64), (len(centers),))
+    idx = _near(x, centers, float(radii.max()) + 1.5 * h)
+    x, m, kappa = x[idx], m[idx], p[idx] / (rho[idx] * rho[idx])
     tree = cKDTree(x) if len(x) else None
     out = np.zeros(len(centers))
-    for k, (c, n) in enumerate(zip(centers, normals)):
+    for k, (c, n, rad) in enumerate(zip(centers, normals, radii)):
         n = n / np.linalg.norm(n)
-        sel = wall_samples(xb, c, n, radius, depth=h / 2)
+        sel = wall_samples(xb, c, n, rad, depth=h / 2)
         if len(sel) < 2:
             raise ValueError(f"no wall under the sensor at {c.tolist()}: fewer than 2 boundary samples within "
-                             f"{radius} m of it behind a face with normal {n.tolist()}")
+                             f"{rad} m of it behind a face with normal {n.tolist()}")
         spacing = float(np.median(cKDTree(xb[sel]).query(xb[sel], k=2)[0][:, 1]))
         force = np.zeros(3)
         for b, near in zip(sel, tree.query_ball_point(xb[sel], h) if tree is not None else []):

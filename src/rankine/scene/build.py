@@ -467,4 +467,27 @@ def build(loaded: LoadedScene | dict | str, overrides=None):
                      sort_interval=cfg.sortInterval, scene=loaded, capacity=capacity,
                      mass_factor=cfg.particleMassFactor)
     sim.bodies, sim.sources = bodies_and_sources(loaded, sim.boundary, bbody, meshes, (lo, hi), capacity, material)
+    sim.sensors = pressure_sensors(loaded, sim)
     return sim
+
+
+def pressure_sensors(loaded: LoadedScene, sim) -> list[dict]:
+    """The scene's PressureSensors, checked: a wall sensor needs a wall's samples under it."""
+    from ..post.probes import wall_samples
+    out, xb = [], sim.boundary.set.numpy("x")
+    for k, s in enumerate(loaded.scene.PressureSensors):
+        name = s.name or f"S{k}"
+        if any(name == o["name"] for o in out) or "," in name or '"' in name:
+            raise SceneError(f"{loaded.source}: PressureSensors.{k}.name: {name!r} is used twice or holds a comma "
+                             "or a quote (it names a column of sensors.csv)")
+        radius = s.radius if s.radius is not None else sim.h / 2
+        if s.normal is not None:
+            if np.linalg.norm(s.normal) == 0:
+                raise SceneError(f"{loaded.source}: PressureSensors.{k}.normal: the normal is zero")
+            if len(wall_samples(xb, s.position, s.normal, radius, sim.h / 2)) < 2:
+                raise SceneError(f"{loaded.source}: PressureSensors.{k}: no wall under the sensor at {s.position} "
+                                 f"(fewer than 2 boundary samples within {radius:g} m of it, up to h / 2 behind a "
+                                 f"face with normal {s.normal}); put it on a wall's face, or leave out normal for a "
+                                 "point in the fluid")
+        out.append({"name": name, "position": list(s.position), "normal": s.normal, "radius": radius})
+    return out

@@ -441,6 +441,18 @@ class FluidModel(_Block):
     invert: bool = Field(False, description="fill the outside of the mesh within its bounding box")
 
 
+class PressureSensor(_Block):
+    """rankine key: a pressure sensor, read every step into OUT/sensors.csv [Pa] (rankine.post.probes)."""
+    name: str | None = Field(None, description="its column in sensors.csv (default: S and its index)")
+    position: Vec3 = Field(description=(
+        "[m] with a normal: the centre of a sensor flush with a wall, on the wall's face; without: a point in the "
+        "fluid"))
+    normal: Vec3 | None = Field(None, description=(
+        "a wall sensor: the wall's normal, pointing into the fluid; it reads the fluid's normal force on the wall's "
+        "boundary samples within radius over their area. None: the Shepard average of the particles' pressure"))
+    radius: float | None = Field(None, gt=0, description="a wall sensor's radius [m] (default h / 2 = 2 r)")
+
+
 class Joint(_Block):
     """SPlisHSPlasH joint between two rigid bodies (``bodyID1``, ``bodyID2``: RigidBodies ``id`` values, or
     indices when the bodies have no id); position and axes in world coordinates at t = 0."""
@@ -477,6 +489,8 @@ class Scene(_Block):
     FluidModels: list[FluidModel] = Field(default_factory=list)
     Emitters: list[EmitterBlock] = Field(default_factory=list)
     Sinks: list[SinkBlock] = Field(default_factory=list, description="rankine key: removal boxes")
+    PressureSensors: list[PressureSensor] = Field(default_factory=list, description=(
+        "rankine key: pressure sensors, written to OUT/sensors.csv every step"))
     AnimationFields: list[dict] = Field(default_factory=list)
     BallJoints: list[Joint] = Field(default_factory=list)
     HingeJoints: list[Joint] = Field(default_factory=list)

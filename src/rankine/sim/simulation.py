@@ -79,6 +79,7 @@ class Simulation:
         self.boundary = Boundary(boundary_points, boundary_body, self.h, lo, hi, boundary_group)
         self.bodies = KinematicBodies(self.boundary, [], self.meshes)   # animated bodies (build sets them)
         self.sources = None                                              # emitters and sinks (build sets them)
+        self.sensors: list[dict] = []                                    # PressureSensors (build sets them)
         self.neighbors = NeighborSearch(lo, hi, self.h, capacity, sort_interval)
         self.timestep = TimeStepper(config)
         self.dt = float(config.timeStepSize)
@@ -241,15 +242,28 @@ class Simulation:
         volume = self.fluid.numpy("m") / self.fluid.numpy("rho")
         return fluid_pressure_at(self.positions(), self.pressures(), volume, points, self.h)
 
-    def wall_pressure(self, centers, normals, radius: float | None = None) -> np.ndarray:
+    def wall_pressure(self, centers, normals, radius=None) -> np.ndarray:
         """What pressure sensors flush with a wall read [Pa]: the fluid's normal force on the wall's boundary
-        samples within ``radius`` [m] (default h / 2) of each of ``centers`` ((n, 3), points on the walls'
-        faces; ``normals`` (3,) or (n, 3) pointing into the fluid) over their area (post.probes)."""
+        samples within ``radius`` [m] (one or one per sensor; default h / 2) of each of ``centers`` ((n, 3), points
+        on the walls' faces; ``normals`` (3,) or (n, 3) pointing into the fluid) over their area (post.probes)."""
         from ..post.probes import wall_pressure_at
         f, b = self.fluid, self.boundary.set
         return wall_pressure_at(self.positions(), f.numpy("m"), f.numpy("rho"), self.pressures(), b.numpy("x"),
                                 b.numpy("volume"), self.rho0, centers, normals,
                                 self.h / 2 if radius is None else radius, self.h)
+
+    def read_sensors(self) -> np.ndarray:
+        """The scene's PressureSensors now [Pa], in their order (what sensors.csv gets every step)."""
+        out = np.zeros(len(self.sensors))
+        wall = [k for k, s in enumerate(self.sensors) if s["normal"] is not None]
+        fluid = [k for k, s in enumerate(self.sensors) if s["normal"] is None]
+        if wall:
+            out[wall] = self.wall_pressure([self.sensors[k]["position"] for k in wall],
+                                           [self.sensors[k]["normal"] for k in wall],
+                                           [self.sensors[k]["radius"] for k in wall])
+        if fluid:
+            out[fluid] = self.fluid_pressure([self.sensors[k]["position"] for k in fluid])
+        return out
 
     def ids(self) -> np.ndarray:
         return self.fluid.numpy("id")
