@@ -79,15 +79,15 @@ def test_tank_at_rest_stays_at_rest_at_the_scenes_own_5_ms_step(solver, data_dir
     assert rms <= 0.01 * math.sqrt(G * H), f"rms speed {rms / math.sqrt(G * H):.4f} sqrt(g H)"
     assert max(top[-100:]) + R < H + 2 * R                   # nothing thrown above the surface
     # the exported pressure of this snapshot against rho g (H - y), more than 2h from walls and surface:
-    # measured mean 0.981 (DFSPH, both solves' pressure) and 0.997 (IISPH), per particle 5.2 % and
-    # 5.0 % RMS: the level is right; the 5 % per-particle aim is just missed (docs/validation.md)
+    # measured mean 1.004 (DFSPH, both solves' pressure) and 0.997 (IISPH), per particle 4.5 % and
+    # 5.0 % RMS (the aim: 5 %; IISPH ends its density solve at the 100-iteration cap here, docs/validation.md)
     x, p = sim.positions(), sim.fluid.numpy("p")
     h, surface = 4 * R, x[:, 1].max() + R                    # the snapshot's free surface
     inner = ((np.abs(x[:, 0]) < 0.2 - 2 * h) & (np.abs(x[:, 2]) < 0.12 - 2 * h) & (x[:, 1] > 2 * h)
              & (x[:, 1] < surface - 2 * h))
     ratio = p[inner] / (1000.0 * G * (surface - x[inner, 1]))
     assert abs(ratio.mean() - 1.0) < 0.03, ratio.mean()
-    assert math.sqrt(((ratio - 1.0) ** 2).mean()) < 0.06
+    assert math.sqrt(((ratio - 1.0) ** 2).mean()) < (0.05 if solver == "dfsph" else 0.055)
     # what sensors flush with the walls read: the floor carries the water's weight, rho g H at its centre (a
     # uniform load: 2 %), a side wall rho g (H - y) (5 %: the particles' layering modulates it over a spacing)
     ys = np.array([0.1, 0.2, 0.3])
