@@ -6,7 +6,8 @@ from __future__ import annotations
 import importlib
 
 EXTRAS = {"render": "pictures and movies (rankine render, compare)", "surface": "surface meshes (rankine surface)",
-          "sweep": "parameter sweeps on Dask (rankine sweep)"}
+          "sweep": "parameter sweeps on Dask (rankine sweep)",
+          "bodies": "convex decompositions of concave rigid bodies (RigidBodies collisionShape 'parts')"}
 
 
 class MissingExtra(RuntimeError):

@@ -11,11 +11,13 @@ the bodies of step k, the bodies of step k + 1 the loads of step k (as in [AIA+1
 
 Body model, all from the scene (SI units):
 * mass and inertia from the closed mesh and ``density`` [kg/m^3] (MuJoCo's exact mesh inertia);
-* collision shape: the mesh's convex hull (MuJoCo collides convex shapes; a concave body collides as its
-  hull, so a torus behaves as a disc in contacts; the fluid always sees the true surface);
+* collision shape (``collisionShape``): MuJoCo collides convex shapes, so a concave mesh (its convex hull 2 %
+  larger) collides as its convex parts (CoACD, geometry/convex.py: a torus in 7 parts) when coacd is
+  installed, and as its hull otherwise (a torus then behaves as a disc in contacts; a warning says so); the
+  parts only collide: mass and inertia stay the whole mesh's. The fluid always sees the true surface;
 * walls (``isWall`` / ``mapInvert``: the fluid inside) collide as one thin prism per triangle, extruded
   WALL_THICKNESS_RADII r outward (into the solid), so a body inside a box container rests on its floor;
-  static obstacles and animated bodies (MuJoCo mocap bodies, posed every sub-step) as their convex hull;
+  static obstacles and animated bodies (MuJoCo mocap bodies, posed every sub-step) as dynamic bodies do;
 * contacts act at a distance of CONTACT_GAP_RADII r (MuJoCo's margin): bodies come to rest one particle
   diameter from each other and from the walls, so the fluid between them is pressed out, not crushed between
   two sample layers (at no gap a box sinking onto the floor threw the trapped particles out at 32 m/s);
@@ -145,6 +147,7 @@ class DynamicBodies:
         self._actuators: list[str] = []
         self.motors: list = []                  # (joint, "velocity" or "position", MuJoCo joint name)
         self.mocap_center: dict = {}            # animated body -> its mesh centre at t = 0 (the mocap origin)
+        self.parts = self._collision_parts(loaded, meshes)
         xml = self._mjcf(scene, meshes, r)
         try:
             self.model = mujoco.MjModel.from_xml_string(xml)
@@ -180,6 +183,37 @@ class DynamicBodies:
         self.ms = {"loads": 0.0, "mujoco": 0.0, "place": 0.0}    # the last step's timings (benchmarks)
 
     # -- the MuJoCo model ----------------------------------------------------------------------------
+    def _collision_parts(self, loaded, meshes) -> dict:
+        """RigidBodies index -> the world-space vertex arrays of its convex parts, for the non-wall bodies that
+        collide as parts (collisionShape 'parts', or 'auto' on a concave mesh with coacd installed)."""
+        from ..extras import MissingExtra
+        from ..geometry.convex import convex_parts, is_concave
+        out = {}
+        for i, rb in enumerate(loaded.scene.RigidBodies):
+            if rb.isWall or rb.mapInvert or rb.collisionShape == "hull":
+                continue
+            v, f = meshes[i]
+            if rb.collisionShape == "auto" and not is_concave(v, f):
+                continue
+            try:
+                out[i] = convex_parts(v, f)
+            except MissingExtra as exc:
+                if rb.collisionShape == "parts":
+                    raise BodyModelError(f"{loaded.source}: RigidBodies.{i}.collisionShape: {exc}") from None
+                loaded.warnings.append(f"RigidBodies.{i}: the mesh is concave and collides as its convex hull "
+                                       "(collisionShape 'auto'); its convex parts need coacd: "
+                                       "pip install 'rankine[bodies]'")
+        return out
+
+    def _shape(self, i: int, assets: list, to_frame, contact: str, extra: str = "") -> list[str]:
+        """Body i's convex parts as geoms (their meshes appended to ``assets``), the vertices mapped from world
+        coordinates into the MuJoCo body's frame by ``to_frame``."""
+        geoms = []
+        for k, part in enumerate(self.parts[i]):
+            assets.append(f'<mesh name="part{i}_{k}" vertex="{_fmt(to_frame(part))}"/>')
+            geoms.append(f'<geom type="mesh" mesh="part{i}_{k}" {extra}{contact}/>')
+        return geoms
+
     def _mjcf(self, scene, meshes, r: float) -> str:
         bodies = scene.RigidBodies
         cfg = scene.Configuration
@@ -197,16 +231,23 @@ class DynamicBodies:
             if rb.isDynamic:
                 continue
             if i in self.motions:                 # animated: a mocap body, posed every sub-step
-                assets.append(f'<mesh name="mesh{i}" vertex="{_fmt(v - v.mean(axis=0))}"/>')
-                world.append(f'<body name="body{i}" mocap="true" pos="{_fmt(v.mean(axis=0))}">'
-                             f'<geom type="mesh" mesh="mesh{i}" {contact(rb)}/></body>')
-                self.mocap_center[i] = v.mean(axis=0)
+                c = v.mean(axis=0)
+                if i in self.parts:
+                    geoms = self._shape(i, assets, lambda x, c=c: x - c, contact(rb))
+                else:
+                    assets.append(f'<mesh name="mesh{i}" vertex="{_fmt(v - c)}"/>')
+                    geoms = [f'<geom type="mesh" mesh="mesh{i}" {contact(rb)}/>']
+                world.append(f'<body name="body{i}" mocap="true" pos="{_fmt(c)}">{"".join(geoms)}</body>')
+                self.mocap_center[i] = c
             elif rb.isWall or rb.mapInvert:          # a static body of its own (no joint: welded to the world)
                 geoms = []
                 for k, p in enumerate(_prisms(v, f, WALL_THICKNESS_RADII * r, _outward(v, f))):
                     assets.append(f'<mesh name="wall{i}_{k}" vertex="{_fmt(p)}"/>')
                     geoms.append(f'<geom type="mesh" mesh="wall{i}_{k}" {contact(rb)}/>')
                 world.append(f'<body name="static{i}">{"".join(geoms)}</body>')
+            elif i in self.parts:
+                world.append(f'<body name="static{i}">{"".join(self._shape(i, assets, lambda x: x, contact(rb)))}'
+                             '</body>')
             else:
                 assets.append(f'<mesh name="mesh{i}" vertex="{_fmt(v)}"/>')
                 world.append(f'<body name="static{i}"><geom type="mesh" mesh="mesh{i}" {contact(rb)}/></body>')
@@ -228,7 +269,11 @@ class DynamicBodies:
                 xml += self._joint_xml(i, joint_of[i], R, p)
             else:
                 xml.append(f'<freejoint name="free{i}"/>')
-            xml.append(f'<geom type="mesh" mesh="mesh{i}" density="{rb.density!r}" {contact(rb)}/>')
+            if i in self.parts:            # the whole mesh gives mass and inertia, its parts collide
+                xml.append(f'<geom type="mesh" mesh="mesh{i}" density="{rb.density!r}" contype="0" conaffinity="0"/>')
+                xml += self._shape(i, assets, lambda x, R=R, p=p: (x - p) @ R, contact(rb), 'density="0" ')
+            else:
+                xml.append(f'<geom type="mesh" mesh="mesh{i}" density="{rb.density!r}" {contact(rb)}/>')
             xml += [body_xml(c, R, p) for c in self.dynamic if parent.get(c) == i]
             xml.append("</body>")
             return "\n".join(xml)

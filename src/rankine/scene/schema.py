@@ -366,6 +366,11 @@ class RigidBody(_Block):
         "two-way coupled: the fluid's pressure moves the body (MuJoCo does its dynamics and contacts)"))
     density: float = Field(1000.0, gt=0, description="[kg/m^3], with the closed mesh the mass and inertia (dynamic)")
     friction: float = Field(0.2, ge=0, description="Coulomb friction coefficient of the body's contacts")
+    collisionShape: Literal["auto", "hull", "parts"] = Field("auto", description=(
+        "rankine key: how a dynamic, obstacle or animated body collides with the other bodies (MuJoCo collides "
+        "convex shapes): 'hull' its convex hull; 'parts' a convex decomposition (CoACD, the 'bodies' extra; "
+        "cached on disk); 'auto' parts for a concave mesh (its hull 2 % larger) when coacd is installed, else "
+        "the hull. Walls collide as their triangles"))
     restitution: float = Field(0.6, ge=0, le=1, description="rebound speed ratio of the body's contacts")
     velocity: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description=(
         "initial velocity of the centre of mass [m/s] (dynamic)"))
