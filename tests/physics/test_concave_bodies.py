@@ -51,6 +51,14 @@ def test_a_ring_slides_down_a_pole_as_its_convex_parts_and_rests_on_it_as_its_hu
     assert abs(on_top[1] - (0.5 + 0.03 + 2 * R)) < 0.01, on_top
 
 
+def test_a_collision_shape_without_dynamic_bodies_has_no_effect_and_says_so(tmp_path):
+    scene = ring_scene(tmp_path, "hull")
+    scene["RigidBodies"][2]["isDynamic"] = False
+    loaded = rankine.load_scene(scene, base_dir=tmp_path)
+    rankine.build(loaded)
+    assert any("RigidBodies.2.collisionShape: has no effect" in w for w in loaded.warnings)
+
+
 def test_the_decomposition_is_read_back_from_the_cache(tmp_path, cache):
     pytest.importorskip("coacd")
     m = trimesh.creation.torus(0.12, 0.03, major_sections=32, minor_sections=12)

@@ -337,7 +337,13 @@ def bodies_and_sources(loaded: LoadedScene, boundary, body_of, meshes, domain, c
     placements = [(np.asarray(rb.translation, float), rotation_matrix(rb.rotationAxis, rb.rotationAngle))
                   for rb in scene.RigidBodies]
     bodies = KinematicBodies(boundary, moving, meshes, placements)
-    if any(rb.isDynamic for rb in scene.RigidBodies):
+    dynamic = any(rb.isDynamic for rb in scene.RigidBodies)
+    idle = [f"RigidBodies.{i}.collisionShape" for i, rb in enumerate(scene.RigidBodies)
+            if rb.collisionShape != "auto" and (not dynamic or rb.isWall or rb.mapInvert)]
+    if idle:
+        loaded.warnings.append(f"{', '.join(idle)}: has no effect (collision shapes matter only for the contacts of "
+                               "dynamic bodies, and walls collide as their triangles)")
+    if dynamic:
         bodies.dynamic = dynamic_bodies(loaded, boundary, body_of, meshes, {i: m for i, _, _, m in moving})
     bodies.move(0.0)
     h = 4.0 * cfg.particleRadius
