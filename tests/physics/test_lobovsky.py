@@ -1,11 +1,12 @@
 """Lobovsky et al. (2014) dam break, H = 300 mm: the pressure on the downstream wall against the experiment.
 
 The data and their source: tests/data/validation/README.md. The built-in scene ``lobovsky_2014`` is the
-experiment's tank (1610 x 600 x 150 mm, the column 600 x 300 x 150 mm), run here at r = 7.5 mm (8,000
-particles, 20 across the column's height). The sensors are read as an experiment's flush sensors read: the
-fluid's normal force on the wall's boundary samples around each sensor over their area (the scene's
-PressureSensors, ``Simulation.read_sensors``; a fluid-side Shepard average reads about 3x too high here,
-because the particles next to an Akinci wall carry more than the water's pressure). The criteria, in
+experiment's tank (1610 x 600 x 150 mm, the column 600 x 300 x 150 mm), run here at r = 7.5 mm (8,000 particles,
+20 across the column's height), with DFSPH (IISPH meets the same criteria at r = 7.5 mm and 5 mm:
+docs/validation.md, ``python -m benchmarks lobovsky``). The sensors are read as an experiment's flush sensors
+read: the fluid's normal force on the wall's boundary samples around each sensor over their area (the scene's
+PressureSensors, ``Simulation.read_sensors``; a fluid-side Shepard average reads about 3x too high here, because
+the particles next to an Akinci wall carry more than the water's pressure). The criteria, in
 T = t sqrt(g / H) and P = p / (rho g H):
 
 * the impact: the sensors stay dry until the front arrives, and the first time the signal (a moving mean over
@@ -44,18 +45,18 @@ def _smoothed(T, P, grid):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("solver", ["dfsph", "iisph"])
-def test_wall_pressure_matches_lobovsky(solver):
+def test_wall_pressure_matches_lobovsky():
     exp = _experiment()                                                      # missing data fail
     sim = rankine.build("lobovsky_2014", {"Configuration.particleRadius": 0.0075,
-                                          "Configuration.simulationMethod": solver})
+                                          "Configuration.simulationMethod": "dfsph"})
     assert [(s["name"], s["position"][1]) for s in sim.sensors] == [
         ("sensor1", 0.003), ("sensor2", 0.015), ("sensor3", 0.03), ("sensor4", 0.08)]      # the scene's sensors
     T, P = [], []
     while sim.t < 7.0 * np.sqrt(H / G):
         sim.step()
-        T.append(sim.t * np.sqrt(G / H))
-        P.append(sim.read_sensors()[[0, 2, 3]] / (1000.0 * G * H))
+        if sim.step_count % 2 == 0:                  # every 2 ms: 8 readings in the 0.1-in-T average
+            T.append(sim.t * np.sqrt(G / H))
+            P.append(sim.read_sensors()[[0, 2, 3]] / (1000.0 * G * H))
     T, P = np.array(T), np.array(P)
     grid = np.arange(0.05, 7.0, 0.01)
     for k, s in enumerate(SENSORS):

@@ -20,7 +20,6 @@ Units: m, Pa. ``Simulation.fluid_pressure`` and ``Simulation.wall_pressure`` app
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..kernels.cubic_spline import grad_w_np, w_np
 
@@ -33,6 +32,7 @@ def _near(x: np.ndarray, points: np.ndarray, reach: float) -> np.ndarray:
 
 
 def fluid_pressure_at(x: np.ndarray, p: np.ndarray, volume: np.ndarray, points, h: float) -> np.ndarray:
+    from scipy.spatial import cKDTree
     points = np.atleast_2d(np.asarray(points, dtype=np.float64))
     out = np.zeros(len(points))
     idx = _near(x, points, h)
@@ -70,6 +70,7 @@ def wall_samples(xb: np.ndarray, center, normal, radius: float, depth: float) ->
 def wall_pressure_at(x, m, rho, p, xb, volume_b, rho0: float, centers, normals, radius, h: float) -> np.ndarray:
     """One reading [Pa] per sensor: ``centers`` (n, 3) on the walls' faces, ``normals`` (one (3,) for all, or
     (n, 3)) pointing into the fluid, ``radius`` [m] one for all or one per sensor."""
+    from scipy.spatial import cKDTree
     centers = np.atleast_2d(np.asarray(centers, dtype=np.float64))
     normals = np.broadcast_to(np.asarray(normals, dtype=np.float64), centers.shape)
     radii = np.broadcast_to(np.asarray(radius, dtype=np.float64), (len(centers),))

@@ -479,6 +479,8 @@ def build(loaded: LoadedScene | dict | str, overrides=None):
 
 def pressure_sensors(loaded: LoadedScene, sim) -> list[dict]:
     """The scene's PressureSensors, checked: a wall sensor needs a wall's samples under it."""
+    if not loaded.scene.PressureSensors:
+        return []
     from ..post.probes import wall_samples
     out, xb = [], sim.boundary.set.numpy("x")
     for k, s in enumerate(loaded.scene.PressureSensors):
