@@ -112,7 +112,8 @@ def _parser() -> argparse.ArgumentParser:
     d.add_argument("--quiet", action="store_true", help="no progress bar")
     m = sub.add_parser("compare", help="picture grid and energy plots of several runs")
     m.add_argument("outs", nargs="+", help="run directories")
-    m.add_argument("-o", "--output", required=True, help="directory for grid.png, curves.png, summary.csv")
+    m.add_argument("-o", "--output", required=True,
+                   help="directory for grid.png, curves.png, summary.csv (and sensors.png)")
     m.add_argument("--times", help="simulated times of the grid's columns, T1,T2,... [s] (default: evenly spaced)")
     m.add_argument("--columns", type=_positive_int, default=4, help="number of times when --times is not given (4)")
     m.add_argument("--color", default="speed", choices=list(COLORS), help="speed (default), vorticity or density")

@@ -165,6 +165,7 @@ def test_compare_two_runs_writes_grid_curves_and_labels(runs, tmp_path):
     grid = Image.open(tmp_path / "grid.png")
     assert grid.size[0] > grid.size[1] > 300 and np.asarray(grid.convert("L")).std() > 10
     assert (tmp_path / "curves.png").stat().st_size > 20_000
+    assert not (tmp_path / "sensors.png").exists()                  # no PressureSensors in these runs
     rows = list(csv.DictReader(open(tmp_path / "summary.csv")))
     assert [r["label"] for r in rows] == ["vorticityMethod=none", "vorticityMethod=rankine"]
     assert rows[0]["enstrophy"] == "nan" and float(rows[1]["enstrophy"]) > 0

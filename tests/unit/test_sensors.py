@@ -68,3 +68,19 @@ def test_a_sensor_without_a_wall_is_refused_by_key(tmp_path, sensor, expected):
 def test_sensor_names_name_distinct_columns():
     with pytest.raises(rankine.SceneError, match="PressureSensors.1.name"):
         rankine.build(tank([{"name": "a", "position": [0, 0.1, 0]}, {"name": "a", "position": [0, 0.2, 0]}]))
+
+
+def test_compare_draws_each_sensor_of_the_runs_that_have_it(tmp_path):
+    from PIL import Image
+
+    from rankine.post.compare import sensor_curves
+    from rankine.post.rundir import RunDir
+    rankine.run_to_directory(tank(SENSORS[:2]), tmp_path / "a", until=0.1, preview=False)
+    rankine.run_to_directory(tank(SENSORS[1:2]), tmp_path / "b", until=0.1, preview=False)
+    runs = [RunDir(tmp_path / "a"), RunDir(tmp_path / "b")]
+    assert sorted(runs[0].stats("sensors.csv")) == ["floor", "side", "time"]
+    png = sensor_curves(runs, ["a", "b"], tmp_path / "sensors.png")
+    img = np.asarray(Image.open(png).convert("L"))
+    assert img.shape[0] > img.shape[1] * 0.4 and img.std() > 10          # two panels, drawn
+    rankine.run_to_directory(tank([]), tmp_path / "c", until=0.05, preview=False)
+    assert sensor_curves([RunDir(tmp_path / "c")], ["c"], tmp_path / "none.png") is None

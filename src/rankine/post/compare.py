@@ -10,6 +10,8 @@ DIR/curves.png  over simulated time, one line per run: kinetic energy [J], enstr
                 the y range of the step time leaves out the first steps' kernel compilation)
 DIR/summary.csv one row per run: its label, steps, final time, final kinetic energy and enstrophy,
                 total added energy, mean iterations and median ms per step
+DIR/sensors.png when runs have PressureSensors (sensors.csv): one panel per sensor name, its pressure
+                [Pa] over simulated time, one line per run that has it
 """
 from __future__ import annotations
 
@@ -139,6 +141,32 @@ def curves(runs: list[RunDir], labels: list[str], path: Path) -> Path:
     return path
 
 
+def sensor_curves(runs: list[RunDir], labels: list[str], path: Path) -> Path | None:
+    """DIR/sensors.png (see the module's docstring); None when no run has sensors."""
+    import matplotlib
+    from matplotlib.figure import Figure
+
+    tables = [r.stats("sensors.csv") for r in runs]
+    names = list(dict.fromkeys(k for t in tables for k in t if k != "time"))
+    if not names:
+        return None
+    fig = Figure(figsize=(8, 2.2 * len(names)))
+    axes = np.atleast_1d(fig.subplots(len(names), 1, sharex=True))
+    palette = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
+    for ax, name in zip(axes, names):
+        for k, (t, label) in enumerate(zip(tables, labels)):
+            if name in t:
+                ax.plot(t["time"], t[name], label=label, lw=1.0, color=palette[k % len(palette)])
+        ax.set_ylabel(f"{name} [Pa]", fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, loc="best")
+    axes[-1].set_xlabel("simulated time [s]")
+    fig.tight_layout()
+    with atomic(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    return path
+
+
 def summary(runs: list[RunDir], labels: list[str], path: Path) -> Path:
     cols = ["run", "label", "steps", "time", "kinetic_energy", "enstrophy", "added_energy", "mean_iterations",
             "median_step_ms"]
@@ -163,8 +191,9 @@ def summary(runs: list[RunDir], labels: list[str], path: Path) -> Path:
 def compare(outs, dest, times=None, columns: int = 4, color: str = "speed", camera: str | None = None,
             surface: bool = False, progress=None, labels: list[str] | None = None,
             panels: list[Path] | None = None, opacity: float = 1.0) -> dict[str, Path]:
-    """Write DIR/grid.png, DIR/curves.png and DIR/summary.csv for the run directories ``outs``; the rows
-    are labelled ``labels`` or, by default, by what differs between the runs' scenes."""
+    """Write DIR/grid.png, DIR/curves.png, DIR/summary.csv and, with sensors, DIR/sensors.png for the run
+    directories ``outs``; the rows are labelled ``labels`` or, by default, by what differs between the runs'
+    scenes."""
     if not outs:
         raise RunDirError("compare needs at least one run directory")
     runs = [RunDir(o) for o in outs]
@@ -173,7 +202,11 @@ def compare(outs, dest, times=None, columns: int = 4, color: str = "speed", came
     labels = list(labels) if labels is not None else differences(runs)
     dest = Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
-    return {"grid": grid(runs, labels, dest / "grid.png", times, columns, color, camera, surface=surface,
-                         progress=progress, panels=panels, opacity=opacity),
-            "curves": curves(runs, labels, dest / "curves.png"),
-            "summary": summary(runs, labels, dest / "summary.csv")}
+    out = {"grid": grid(runs, labels, dest / "grid.png", times, columns, color, camera, surface=surface,
+                        progress=progress, panels=panels, opacity=opacity),
+           "curves": curves(runs, labels, dest / "curves.png"),
+           "summary": summary(runs, labels, dest / "summary.csv")}
+    sensors = sensor_curves(runs, labels, dest / "sensors.png")
+    if sensors is not None:
+        out["sensors"] = sensors
+    return out

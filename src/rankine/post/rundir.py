@@ -127,9 +127,10 @@ class RunDir:
         allp = np.concatenate(pts)
         return allp.min(axis=0), allp.max(axis=0)
 
-    def stats(self) -> dict[str, np.ndarray]:
-        """stats.csv as columns of floats (empty cells and 'nan' as NaN)."""
-        path = self.path / "stats.csv"
+    def stats(self, name: str = "stats.csv") -> dict[str, np.ndarray]:
+        """stats.csv (or another of the run's CSV files, e.g. sensors.csv) as columns of floats (empty cells
+        and 'nan' as NaN); {} when the run has no such file."""
+        path = self.path / name
         if not path.exists():
             return {}
         with open(path) as f:
