@@ -6,11 +6,11 @@ against the experiment.
 The built-in scene ``lobovsky_2014`` (the experiment's 1610 x 600 x 150 mm tank, a 600 x 300 x 150 mm column, dry
 bed, Akinci walls, CFL step capped at 1 ms, maxError 0.05 %), run to T = t sqrt(g / H) = 7. Every step both codes
 read the scene's PressureSensors (3, 15, 30 and 80 mm above the bed on the downstream wall's centre line) with the
-same function (rankine.post.probes.wall_pressure_at: the fluid's normal force on the wall's boundary samples within
-h / 2 of the sensor over their area). For SPlisHSPlasH the force uses its stored DFSPH multipliers, which hold the
-applied k = rho0 p / rho^2 times dt^2 (density solve) and times dt (divergence solve); its block is inset 1.5 r from
-the walls: touching them, its first step throws the water up at 6-9 m/s. The summary per sensor, on the signal
-averaged over 0.1 in T (the experiment's curves are medians of many repetitions):
+same functions (rankine.post.probes.wall_sensor and wall_pressure_at: the fluid's normal force on the wall's
+boundary samples within h / 2 of the sensor over their area). For SPlisHSPlasH the force uses its stored DFSPH
+multipliers, which hold the applied k = rho0 p / rho^2 times dt^2 (density solve) and times dt (divergence solve);
+its block is inset 1.5 r from the walls: touching them, its first step throws the water up at 6-9 m/s. The summary
+per sensor, on the signal averaged over 0.1 in T (the experiment's curves are medians of many repetitions):
 
 * the impact: the first T at which P = p / (rho g H) passes 0.3, against the experiment's;
 * the level after the impact: the mean P over 3 <= T <= 5.7 over the experiment's;
@@ -87,7 +87,7 @@ import json, os, sys, time
 import numpy as np
 import pysplishsplash as sph
 from pysplishsplash import Exec
-from rankine.post.probes import wall_pressure_at
+from rankine.post.probes import wall_pressure_at, wall_sensor
 scene, until, sensors = sys.argv[1], float(sys.argv[2]), json.loads(sys.argv[3])
 H, G, RHO0 = float(sys.argv[4]), float(sys.argv[5]), 1000.0
 h = 4 * json.load(open(scene))["Configuration"]["particleRadius"]
@@ -101,6 +101,7 @@ def cb():
         st["xb"] = np.array([bm.getPosition(j) for j in range(bm.numberOfParticles())], dtype=float)
         st["vb"] = np.array([bm.getVolume(j) for j in range(bm.numberOfParticles())], dtype=float)
         st["m"] = np.array([fm.getMass(i) for i in range(n)], dtype=float)
+        st["sensors"] = [wall_sensor(st["xb"], c, nn, h / 2, h) for c, nn in sensors]
     dt = sph.TimeManager.getCurrent().getTimeStepSize()
     dt_div = st.get("dt", dt)                   # its divergence solve ran before this step's CFL update
     st["dt"] = dt
@@ -109,8 +110,7 @@ def cb():
     k = (np.array(fm.getFieldBuffer("p / rho^2"), dtype=float)[:n] / dt ** 2
          + np.array(fm.getFieldBuffer("p_v / rho^2"), dtype=float)[:n] / dt_div)
     p = k * rho * rho / RHO0                    # its a_i = -sum_j V_j (k_i + k_j) gradW: k = rho0 p / rho^2
-    c, nn = [s[0] for s in sensors], [s[1] for s in sensors]
-    P = wall_pressure_at(x, st["m"], rho, p, st["xb"], st["vb"], RHO0, c, nn, h / 2, h) / (RHO0 * G * H)
+    P = wall_pressure_at(x, st["m"], rho, p, st["xb"], st["vb"], RHO0, st["sensors"], h) / (RHO0 * G * H)
     t = sph.TimeManager.getCurrent().getTime()
     st["rows"].append([round(t * (G / H) ** 0.5, 5)] + [round(float(v), 4) for v in P])
     if t >= until - 1e-9:

@@ -93,6 +93,18 @@ def _read_lines(path: Path) -> list[str]:
         return []
 
 
+def reopen_csv(path: Path, header: str, keep_until: float | None = None) -> AppendedFile:
+    """``path`` written anew (atomically) with ``header`` and, given ``keep_until`` (a resumed run's time [s]),
+    its complete rows up to that time, then opened for appending (bodies.csv, sensors.csv)."""
+    kept = []
+    if keep_until is not None:
+        kept = [ln for ln in _read_lines(path)[1:]
+                if ln.count(",") == header.count(",") and float(ln.split(",", 1)[0]) <= keep_until]
+    with atomic(path) as tmp:
+        tmp.write_text(header + "\n" + "".join(line + "\n" for line in kept))
+    return AppendedFile(path)
+
+
 def frame_index(path: Path) -> int | None:
     """k of frames/particles_k.* or frames/bodies_k.vtu, else None."""
     stem = Path(path).name.split(".")[0]
@@ -180,17 +192,10 @@ class FrameWriter:
             self._body_rows(sim)
         self.next_frame += 1
 
-    def _start_bodies(self, kept: list[str]):
-        """OUT/bodies.csv with its header and ``kept`` rows (written atomically), then appended to."""
-        path = self.dir.parent / "bodies.csv"
-        with atomic(path) as tmp:
-            tmp.write_text(BODY_HEADER + "\n" + "".join(line + "\n" for line in kept))
-        self._bodies = AppendedFile(path)
-
     def _body_rows(self, sim):
         """Append this frame's rows to OUT/bodies.csv, the frame's rows whole or not at all."""
         if self._bodies is None:
-            self._start_bodies([])
+            self._bodies = reopen_csv(self.dir.parent / "bodies.csv", BODY_HEADER)
         self._bodies.append("".join(
             ",".join([repr(float(sim.t)), str(i)] + [f"{float(c):.9g}" for c in (*x, *q, *v, *w)]) + "\n"
             for i, (x, q, v, w) in enumerate(sim.bodies.body_states(sim.t))))
@@ -202,8 +207,7 @@ class FrameWriter:
                 self.index[kind] = [(t, name) for t, name in read_pvd(self.dir / f"{kind}.pvd")
                                     if (frame_index(name) or 0) < self.next_frame]
             if sim.bodies.placements:   # keep the body rows of the frames before the checkpoint (exact: repr(t))
-                self._start_bodies([ln for ln in _read_lines(self.dir.parent / "bodies.csv")[1:]
-                                    if ln.count(",") == BODY_HEADER.count(",") and float(ln.split(",", 1)[0]) <= sim.t])
+                self._bodies = reopen_csv(self.dir.parent / "bodies.csv", BODY_HEADER, sim.t)
         elif sim.step_count == 0 and self.next_frame == 0:
             sim.refresh_density()
             self._write(sim)
@@ -256,14 +260,8 @@ class SensorWriter:
         self._file: AppendedFile | None = None
 
     def on_start(self, sim):
-        header = ",".join(["time"] + [s["name"] for s in sim.sensors])
-        kept = []
-        if self.resumed and self.path.exists():
-            kept = [ln for ln in _read_lines(self.path)[1:]
-                    if ln.count(",") == header.count(",") and float(ln.split(",", 1)[0]) <= sim.t]
-        with atomic(self.path) as tmp:
-            tmp.write_text(header + "\n" + "".join(line + "\n" for line in kept))
-        self._file = AppendedFile(self.path)
+        self._file = reopen_csv(self.path, ",".join(["time"] + [s["name"] for s in sim.sensors]),
+                                sim.t if self.resumed else None)
 
     def on_step(self, sim, stats):
         self._file.append(",".join([repr(float(sim.t))] + [f"{v + 0.0:.9g}" for v in sim.read_sensors()]) + "\n")

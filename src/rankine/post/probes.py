@@ -15,7 +15,8 @@
   samples of the sensor's own wall count (those at the wall's sample offset behind its face), and a
   sensor within a spacing of a corner reads low (0.7x at 0.3 r above the floor).
 
-Units: m, Pa. ``Simulation.fluid_pressure`` and ``Simulation.wall_pressure`` apply them to the current state.
+Units: m, Pa. ``Simulation.fluid_pressure`` and ``Simulation.wall_pressure`` apply them to the current state;
+the scene's PressureSensors find their wall samples once, at build (``wall_sensor``).
 """
 from __future__ import annotations
 
@@ -67,24 +68,31 @@ def wall_samples(xb: np.ndarray, center, normal, radius: float, depth: float) ->
     return near[np.abs(bins - layer) <= 1]
 
 
-def wall_pressure_at(x, m, rho, p, xb, volume_b, rho0: float, centers, normals, radius, h: float) -> np.ndarray:
-    """One reading [Pa] per sensor: ``centers`` (n, 3) on the walls' faces, ``normals`` (one (3,) for all, or
-    (n, 3)) pointing into the fluid, ``radius`` [m] one for all or one per sensor."""
+def wall_sensor(xb: np.ndarray, center, normal, radius: float, h: float) -> tuple[np.ndarray, float, np.ndarray]:
+    """A sensor flush with a wall: (the indices of the wall's samples under it, their spacing [m], the unit
+    normal). The samples are found once: boundary samples keep their order, so a sensor on a static wall keeps
+    them (and one on a moving body follows them, its normal fixed). ValueError with fewer than 2 samples."""
     from scipy.spatial import cKDTree
-    centers = np.atleast_2d(np.asarray(centers, dtype=np.float64))
-    normals = np.broadcast_to(np.asarray(normals, dtype=np.float64), centers.shape)
-    radii = np.broadcast_to(np.asarray(radius, dtype=np.float64), (len(centers),))
-    idx = _near(x, centers, float(radii.max()) + 1.5 * h)
+    n = np.asarray(normal, dtype=np.float64)
+    n = n / np.linalg.norm(n)
+    sel = wall_samples(xb, center, n, radius, depth=h / 2)
+    if len(sel) < 2:
+        raise ValueError(f"no wall under the sensor at {list(center)}: fewer than 2 boundary samples within "
+                         f"{radius:g} m of it, up to h / 2 behind a face with normal {n.tolist()}")
+    spacing = float(np.median(cKDTree(xb[sel]).query(xb[sel], k=2)[0][:, 1]))
+    return sel, spacing, n
+
+
+def wall_pressure_at(x, m, rho, p, xb, volume_b, rho0: float, sensors, h: float) -> np.ndarray:
+    """One reading [Pa] per sensor of ``sensors`` (wall_sensor's triples)."""
+    from scipy.spatial import cKDTree
+    out = np.zeros(len(sensors))
+    if not sensors or len(x) == 0:
+        return out
+    idx = _near(x, xb[np.concatenate([sel for sel, _, _ in sensors])], h)
     x, m, kappa = x[idx], m[idx], p[idx] / (rho[idx] * rho[idx])
     tree = cKDTree(x) if len(x) else None
-    out = np.zeros(len(centers))
-    for k, (c, n, rad) in enumerate(zip(centers, normals, radii)):
-        n = n / np.linalg.norm(n)
-        sel = wall_samples(xb, c, n, rad, depth=h / 2)
-        if len(sel) < 2:
-            raise ValueError(f"no wall under the sensor at {c.tolist()}: fewer than 2 boundary samples within "
-                             f"{rad} m of it behind a face with normal {n.tolist()}")
-        spacing = float(np.median(cKDTree(xb[sel]).query(xb[sel], k=2)[0][:, 1]))
+    for k, (sel, spacing, n) in enumerate(sensors):
         force = np.zeros(3)
         for b, near in zip(sel, tree.query_ball_point(xb[sel], h) if tree is not None else []):
             if near:

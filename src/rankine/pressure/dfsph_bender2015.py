@@ -211,8 +211,8 @@ class DFSPH(PressureSolver):
             return
         it, avg, worst = self._iterate(sim, "kappa_density", False, self.p.maxError / 100.0 * sim.rho0,
                                        self.p.minIterations, self.p.maxIterations)
-        _kernel_pressure(f.n, f["kappa_density"], f["kappa_divergence"], self.dt_divergence / sim.dt, f["rho"], f["p"],
-                         backend.serial(f.n))
+        density, _, divergence, w = self.applied_kappa(sim)              # the pressure the step applied
+        _kernel_pressure(f.n, density, divergence, float(w), f["rho"], f["p"], backend.serial(f.n))
         self.stats["pressure_iterations"] = it
         self.stats["density_error_avg"] = 100.0 * avg / sim.rho0
         self.stats["density_error_max"] = 100.0 * worst / sim.rho0

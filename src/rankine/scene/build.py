@@ -478,24 +478,24 @@ def build(loaded: LoadedScene | dict | str, overrides=None):
 
 
 def pressure_sensors(loaded: LoadedScene, sim) -> list[dict]:
-    """The scene's PressureSensors, checked: a wall sensor needs a wall's samples under it."""
+    """The scene's PressureSensors, each wall sensor with its wall's samples (post.probes.wall_sensor)."""
     if not loaded.scene.PressureSensors:
         return []
-    from ..post.probes import wall_samples
+    from ..post.probes import wall_sensor
     out, xb = [], sim.boundary.set.numpy("x")
     for k, s in enumerate(loaded.scene.PressureSensors):
         name = s.name or f"S{k}"
         if any(name == o["name"] for o in out) or "," in name or '"' in name:
             raise SceneError(f"{loaded.source}: PressureSensors.{k}.name: {name!r} is used twice or holds a comma "
                              "or a quote (it names a column of sensors.csv)")
-        radius = s.radius if s.radius is not None else sim.h / 2
+        wall = None
         if s.normal is not None:
             if np.linalg.norm(s.normal) == 0:
                 raise SceneError(f"{loaded.source}: PressureSensors.{k}.normal: the normal is zero")
-            if len(wall_samples(xb, s.position, s.normal, radius, sim.h / 2)) < 2:
-                raise SceneError(f"{loaded.source}: PressureSensors.{k}: no wall under the sensor at {s.position} "
-                                 f"(fewer than 2 boundary samples within {radius:g} m of it, up to h / 2 behind a "
-                                 f"face with normal {s.normal}); put it on a wall's face, or leave out normal for a "
-                                 "point in the fluid")
-        out.append({"name": name, "position": list(s.position), "normal": s.normal, "radius": radius})
+            try:
+                wall = wall_sensor(xb, s.position, s.normal, s.radius if s.radius is not None else sim.h / 2, sim.h)
+            except ValueError as exc:
+                raise SceneError(f"{loaded.source}: PressureSensors.{k}: {exc}; put it on a wall's face, or leave "
+                                 "out normal for a point in the fluid") from None
+        out.append({"name": name, "position": list(s.position), "wall": wall})
     return out

@@ -244,23 +244,28 @@ class Simulation:
 
     def wall_pressure(self, centers, normals, radius=None) -> np.ndarray:
         """What pressure sensors flush with a wall read [Pa]: the fluid's normal force on the wall's boundary
-        samples within ``radius`` [m] (one or one per sensor; default h / 2) of each of ``centers`` ((n, 3), points
-        on the walls' faces; ``normals`` (3,) or (n, 3) pointing into the fluid) over their area (post.probes)."""
+        samples within ``radius`` [m] (default h / 2) of each of ``centers`` ((n, 3), points on the walls' faces;
+        ``normals`` (3,) or (n, 3) pointing into the fluid) over their area (post.probes)."""
+        from ..post.probes import wall_sensor
+        centers = np.atleast_2d(np.asarray(centers, dtype=np.float64))
+        normals = np.broadcast_to(np.asarray(normals, dtype=np.float64), centers.shape)
+        xb = self.boundary.set.numpy("x")
+        r = self.h / 2 if radius is None else radius
+        return self._wall_readings([wall_sensor(xb, c, n, r, self.h) for c, n in zip(centers, normals)])
+
+    def _wall_readings(self, sensors) -> np.ndarray:
         from ..post.probes import wall_pressure_at
         f, b = self.fluid, self.boundary.set
         return wall_pressure_at(self.positions(), f.numpy("m"), f.numpy("rho"), self.pressures(), b.numpy("x"),
-                                b.numpy("volume"), self.rho0, centers, normals,
-                                self.h / 2 if radius is None else radius, self.h)
+                                b.numpy("volume"), self.rho0, sensors, self.h)
 
     def read_sensors(self) -> np.ndarray:
         """The scene's PressureSensors now [Pa], in their order (what sensors.csv gets every step)."""
         out = np.zeros(len(self.sensors))
-        wall = [k for k, s in enumerate(self.sensors) if s["normal"] is not None]
-        fluid = [k for k, s in enumerate(self.sensors) if s["normal"] is None]
+        wall = [k for k, s in enumerate(self.sensors) if s["wall"] is not None]
+        fluid = [k for k, s in enumerate(self.sensors) if s["wall"] is None]
         if wall:
-            out[wall] = self.wall_pressure([self.sensors[k]["position"] for k in wall],
-                                           [self.sensors[k]["normal"] for k in wall],
-                                           [self.sensors[k]["radius"] for k in wall])
+            out[wall] = self._wall_readings([self.sensors[k]["wall"] for k in wall])
         if fluid:
             out[fluid] = self.fluid_pressure([self.sensors[k]["position"] for k in fluid])
         return out
