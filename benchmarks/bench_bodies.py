@@ -8,10 +8,10 @@ The scene file ships with SPlisHSPlasH 2.19 (pysplishsplash's data/Scenes); both
 kg/m^3) and a torus (100 kg/m^3), dropped into a dam break. Each code reports the centre of mass of every dynamic
 body every SAMPLE_S = 0.01 s of simulated time; rankine also the share of its step spent in the coupling (the
 ``bodies`` stage: the fluid's loads on the bodies, MuJoCo's sub-steps, placing the samples, the boundary grid).
-SPlisHSPlasH uses the scene's own boundary method (2: Bender et al. 2019 volume maps) and its own rigid-body
-solver; rankine samples the bodies with Akinci et al. 2012 particles and runs MuJoCo. The paths are compared, not
-expected to agree: a dam break is chaotic, and the two codes differ in boundary method, contacts and collision
-shapes.
+SPlisHSPlasH runs twice, with the scene's own boundary method (2: Bender et al. 2019 volume maps) and with Akinci et
+al. 2012 particles (boundaryHandlingMethod 0, rankine's method), both with its own rigid-body solver; rankine samples
+the bodies with Akinci particles and runs MuJoCo. The paths are compared, not expected to agree: a dam break is
+chaotic, and the codes differ in contacts and collision shapes.
 
 Writes benchmarks/results/bodies_dambreak.json; ``python -m benchmarks plot`` draws bodies_dambreak.png."""
 from __future__ import annotations
@@ -90,11 +90,15 @@ def run_rankine(scene: Path, until: float, radius: float | None) -> dict:
             "mass": {str(i): dyn.mass(i) for i in dyn.dynamic}}
 
 
-def run_splishsplash(scene: Path, until: float, radius: float | None) -> dict:
+def run_splishsplash(scene: Path, until: float, radius: float | None, boundary: int | None = None) -> dict:
+    """SPlisHSPlasH on the scene file, at ``radius`` and with boundaryHandlingMethod ``boundary`` where given."""
     src = scene
-    if radius:
+    if radius or boundary is not None:
         data = json.loads(scene.read_text())
-        data["Configuration"]["particleRadius"] = radius
+        if radius:
+            data["Configuration"]["particleRadius"] = radius
+        if boundary is not None:
+            data["Configuration"]["boundaryHandlingMethod"] = boundary
         src = scene.parent / f"_bench_{scene.stem}.json"        # beside the original: its ../models paths hold
         src.write_text(json.dumps(data))
     out = tempfile.mkdtemp(prefix="rk_bodies_")
@@ -121,20 +125,24 @@ def main(argv=None):
     scene = Path(a.scene)
     rk = run_rankine(scene, a.until, a.radius)
     sp = None if a.skip_splishsplash else run_splishsplash(scene, a.until, a.radius)
+    sp0 = None if a.skip_splishsplash else run_splishsplash(scene, a.until, a.radius, boundary=0)
     print(f"DamBreakWithObjects to t = {a.until:g} s: rankine {rk['n_fluid']:,} fluid particles, {rk['steps']} steps, "
           f"{rk['wall_s']:.0f} s wall")
     print(f"coupling (the bodies stage): {rk['bodies_ms']:.2f} of {rk['step_ms']:.1f} ms a step "
           f"({100 * rk['bodies_share']:.1f} %): loads {rk['parts_ms']['loads']:.2f} ms, MuJoCo "
           f"{rk['parts_ms']['mujoco']:.2f} ms, samples {rk['parts_ms']['place']:.2f} ms")
-    print("| body | rankine: centre of mass at the end [m] | SPlisHSPlasH |")
-    print("|---|---|---|")
-    sp_paths = (sp or {}).get("paths", {})
+    print("| body | rankine: centre of mass at the end [m] | SPlisHSPlasH, volume maps | SPlisHSPlasH, Akinci |")
+    print("|---|---|---|---|")
+    others = [list((o or {}).get("paths", {}).values()) for o in (sp, sp0)]
+    fmt = lambda p: "(" + ", ".join(f"{c:.3f}" for c in p[-1][1:]) + ")" if p else "-"   # noqa: E731
     for k, (i, path) in enumerate(rk["paths"].items()):
-        other = list(sp_paths.values())[k] if k < len(sp_paths) else None
-        fmt = lambda p: "(" + ", ".join(f"{c:.3f}" for c in p[-1][1:]) + ")" if p else "-"   # noqa: E731
-        print(f"| RigidBodies.{i} | {fmt(path)} | {fmt(other)} |")
-    if sp and "error" in sp:
-        print("SPlisHSPlasH failed:", sp["error"])
-    save("bodies_dambreak", {"scene": scene.name, "until": a.until, "radius": a.radius}, {"rankine": rk,
-                                                                                           "splishsplash": sp})
+        cells = [fmt(o[k]) if k < len(o) else "-" for o in others]
+        print(f"| RigidBodies.{i} | {fmt(path)} | {' | '.join(cells)} |")
+    for name, o in (("volume maps", sp), ("Akinci", sp0)):
+        if o and "error" in o:
+            print(f"SPlisHSPlasH ({name}) failed:", o["error"])
+        elif o:
+            print(f"SPlisHSPlasH ({name}): {o['wall_s']:.0f} s wall")
+    save("bodies_dambreak", {"scene": scene.name, "until": a.until, "radius": a.radius},
+         {"rankine": rk, "splishsplash": sp, "splishsplash_akinci": sp0})
     return 0

@@ -119,8 +119,9 @@ def bodies(results: Path) -> Path | None:
     if not path.exists():
         return None
     doc = load(path)
-    rk, sp = doc["results"]["rankine"], doc["results"].get("splishsplash") or {}
-    sp_paths = list((sp.get("paths") or {}).values())
+    rk = doc["results"]["rankine"]
+    others = [(list(((doc["results"].get(key) or {}).get("paths") or {}).values()), ls)
+              for key, ls in (("splishsplash", "--"), ("splishsplash_akinci", ":"))]
     fig = matplotlib.figure.Figure(figsize=(10, 4.2))
     axs = fig.subplots(1, 2)
     names = {1: "sphere, 200 kg/m^3", 2: "cylinder, 700 kg/m^3", 3: "torus, 100 kg/m^3"}
@@ -129,11 +130,13 @@ def bodies(results: Path) -> Path | None:
         label = f"RigidBodies.{i}" + (f" ({names[int(i)]})" if int(i) in names else "")
         for c, ax in ((1, axs[0]), (2, axs[1])):
             ax.plot([p[0] for p in path_rk], [p[c] for p in path_rk], color=colour, label=label)
-            if k < len(sp_paths):
-                ax.plot([p[0] for p in sp_paths[k]], [p[c] for p in sp_paths[k]], color=colour, ls="--")
+            for paths, ls in others:
+                if k < len(paths):
+                    ax.plot([p[0] for p in paths[k]], [p[c] for p in paths[k]], color=colour, ls=ls)
     axs[0].set(xlabel="t [s]", ylabel="x of the centre of mass [m]")
     axs[1].set(xlabel="t [s]", ylabel="height y of the centre of mass [m]",
-               title=f"rankine (solid, {rk['n_fluid']:,} particles) and SPlisHSPlasH 2.19 (dashed)")
+               title=f"rankine (solid, {rk['n_fluid']:,} particles, Akinci boundaries) and SPlisHSPlasH 2.19 "
+                     "(dashed: volume maps, dotted: Akinci)")
     axs[1].title.set_fontsize(9)
     return _finish(fig, axs, results, "bodies_dambreak", 3)
 

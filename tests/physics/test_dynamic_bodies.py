@@ -97,6 +97,34 @@ def test_a_body_thrown_into_resting_fluid_without_gravity_conserves_the_total_mo
     assert worst < 0.01
 
 
+@pytest.mark.parametrize("drag", [{"viscosityBoundary": 0.02}, {"xsphBoundary": 0.5}], ids=["standard", "xsph"])
+def test_a_plate_sliding_through_resting_fluid_hands_its_momentum_over_by_viscous_drag(drag):
+    """A plate (0.16 x 0.04 x 0.16 m, water's density) slides at 0.2 m/s along its own plane through a blob of
+    fluid at rest (no gravity, no walls near). Pressure alone, on its thin edges, takes about a fifth of its
+    momentum in 0.3 s; a free plate of surface mass M = 40 kg/m^2 in Stokes' first problem keeps
+    e^(t/T) erfc(sqrt(t/T)), T = M^2 / (4 rho^2 nu), a quarter at nu = 0.005 m^2/s. So drag must take most of
+    it, and unless the plate gets the drag's reaction the fluid gains momentum the plate does not lose.
+    (The fluid's own viscosity is 0: its standard form weighs pairs by m_j / rho_j, which is not symmetric
+    where the density varies, at the blob's free surface.)"""
+    scene = {"Configuration": {"particleRadius": 0.01, "timeStepSize": 0.002, "cflMethod": 1,
+                               "cflMaxTimeStepSize": 0.004, "gravitation": [0, 0, 0], "boundaryHandlingMethod": 0},
+             "Materials": [{"id": "Fluid", "viscosity": 0.0, **drag}],
+             "FluidBlocks": [{"start": [-0.16, -0.08, -0.16], "end": [0.16, 0.08, 0.16]}],
+             "RigidBodies": [{"shape": "box", "scale": [1.2, 1.2, 1.2], "isWall": True},
+                             {"shape": "box", "scale": [0.16, 0.04, 0.16], "isDynamic": True, "density": 1000,
+                              "velocity": [0.2, 0.0, 0.0]}]}
+    sim = rankine.build(scene)
+    mass = sim.bodies.dynamic.mass(1)
+    start = mass * 0.2
+    worst = 0.0
+    while sim.t < 0.3:
+        sim.step()
+        pf, pb = _momentum(sim, mass)
+        worst = max(worst, np.abs(pf + pb - [start, 0, 0]).max() / start)
+    assert pb[0] < 0.5 * start                 # drag took over half of the plate's momentum
+    assert worst < 0.01
+
+
 def motor_scene(target=None, sequence=None):
     joint = {"bodyID1": 0, "bodyID2": 1, "position": [0, 0.1, 0], "axis": [0, 1, 0]}     # body2 relative to body1
     joint.update({"target": target} if sequence is None else {"targetSequence": sequence, "repeatSequence": True})

@@ -84,6 +84,16 @@ class Boundary:
 LOAD_SCALE = 2.0 ** 24          # fixed-point units per N (and per N m) of the body loads
 
 
+@qd.func
+def add_body_load(out: qd.template(), d: qd.i32, f, xb, center):
+    """Add the force f [N] on a dynamic body d, acting at its sample xb, and its torque about the body's
+    centre of mass, to the body's fixed-point sums (the same in every run and at any thread count)."""
+    t = (xb - center).cross(f)
+    for c in qd.static(range(3)):
+        qd.atomic_add(out[6 * d + c], qd.cast(f[c] * LOAD_SCALE, qd.i64))
+        qd.atomic_add(out[6 * d + 3 + c], qd.cast(t[c] * LOAD_SCALE, qd.i64))
+
+
 @qd.kernel
 def _kernel_body_loads(n: qd.i32, x: qd.template(), m: qd.template(), nbrb: PairIndex, offb: qd.template(),
                        fwb: PairFactor, xb: qd.template(), vol: qd.template(), rho0: qd.f32, k1: qd.template(),
@@ -91,8 +101,7 @@ def _kernel_body_loads(n: qd.i32, x: qd.template(), m: qd.template(), nbrb: Pair
                        out: qd.template()):
     # [AIA+12] eq. 11: the pressure force of fluid particle i on boundary sample b is the opposite of the
     # sample's force on the particle, F_b<-i = m_i rho0 V_b kappa_i gradW_ib (kappa = p / rho^2, the kappa
-    # applied over the step: w1 k1 + w2 k2). Summed per dynamic body d (force, and torque about the body's
-    # centre of mass) in fixed point, so the sums are the same in every run and at any thread count.
+    # applied over the step: w1 k1 + w2 k2), summed per dynamic body d.
     for i in range(n):
         xi = x[i]
         ki = w1 * k1[i] + w2 * k2[i]
@@ -100,8 +109,4 @@ def _kernel_body_loads(n: qd.i32, x: qd.template(), m: qd.template(), nbrb: Pair
             b = nbrb[k]
             d = dyn[b]
             if d >= 0:
-                f = (m[i] * rho0 * vol[b] * ki * fwb[k]) * (xi - xb[b])
-                t = (xb[b] - center[d]).cross(f)
-                for c in qd.static(range(3)):
-                    qd.atomic_add(out[6 * d + c], qd.cast(f[c] * LOAD_SCALE, qd.i64))
-                    qd.atomic_add(out[6 * d + 3 + c], qd.cast(t[c] * LOAD_SCALE, qd.i64))
+                add_body_load(out, d, (m[i] * rho0 * vol[b] * ki * fwb[k]) * (xi - xb[b]), xb[b], center[d])

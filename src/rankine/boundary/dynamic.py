@@ -1,11 +1,12 @@
 """Dynamic rigid bodies, coupled both ways with the fluid; their dynamics, contacts, joints and motors by MuJoCo.
 
 Coupling [AIA+12]: a dynamic body is sampled like any obstacle (its own volume group, volumes computed once
-at rest). Each step, after the pressure solve, the reaction of the pressure every fluid particle got from
-the body's samples is summed into a force and a torque about the body's centre of mass (fixed point:
-``akinci2012._kernel_body_loads``). MuJoCo [TET12] then advances the bodies over the fluid step dt with
-those loads held constant, in n = ceil(dt / bodyTimeStepSize) equal sub-steps (gravity, contacts, joints and
-actuators inside MuJoCo); the body's samples are placed at the new pose with its rigid velocity
+at rest). Each step the reaction of every force a fluid particle got from the body's samples is summed into a
+force and a torque about the body's centre of mass, in fixed point (``akinci2012.add_body_load``): the boundary
+viscosity's or XSPH's (``viscosityBoundary``, ``xsphBoundary``; added by those stages) and, after the pressure
+solve, the pressure's (``akinci2012._kernel_body_loads``). MuJoCo [TET12] then advances the bodies over the
+fluid step dt with those loads held constant, in n = ceil(dt / bodyTimeStepSize) equal sub-steps (gravity,
+contacts, joints and actuators inside MuJoCo); the body's samples are placed at the new pose with its rigid velocity
 v = u + w x (x - c), which the fluid's next step sees. The coupling is explicit: the fluid of step k sees
 the bodies of step k, the bodies of step k + 1 the loads of step k (as in [AIA+12] and SPlisHSPlasH).
 
@@ -178,7 +179,8 @@ class DynamicBodies:
         self.dyn = backend.field(qd.i32, boundary.n, self)
         self.dyn.from_numpy(dyn)
         self.centers = backend.field(qd.f32, nd, self, dim=3)
-        self.loads = backend.field(qd.i64, 6 * nd, self)
+        self.loads = backend.field(qd.i64, 6 * nd, self)          # the step's loads, fixed point (LOAD_SCALE)
+        self.centers.from_numpy(np.asarray([d.xipos[self.bid[i]] for i in self.dynamic], np.float32))
         self.last_loads = np.zeros((nd, 6))                        # the last step's loads [N, N m] (stats, tests)
         self.ms = {"loads": 0.0, "mujoco": 0.0, "place": 0.0}    # the last step's timings (benchmarks)
 
@@ -369,12 +371,11 @@ class DynamicBodies:
         nd = len(self.dynamic)
         t0 = time.perf_counter()
         f, nb, b = sim.fluid, sim.neighbors, self.boundary.set
-        self.centers.from_numpy(np.asarray([d.xipos[self.bid[i]] for i in self.dynamic], np.float32))
-        self.loads.fill(0)
         k1, w1, k2, w2 = sim.solver.applied_kappa(sim)
         _kernel_body_loads(f.n, f["x"], f["m"], nb.fb.nbr, nb.fb.span, nb.fb.fw, b["x"], b["volume"], sim.rho0,
                            k1, float(w1), k2, float(w2), self.dyn, self.centers, self.loads)
         self.last_loads = self.loads.to_numpy().reshape(nd, 6).astype(np.float64) / LOAD_SCALE
+        self.loads.fill(0)                      # the next step's viscosity stages add to it first
         t1 = time.perf_counter()
         n = max(1, math.ceil(sim.dt / self.max_substep - 1e-9))
         h = sim.dt / n
@@ -403,6 +404,7 @@ class DynamicBodies:
     def place(self):
         """Put every dynamic body's samples at its pose, with its rigid velocity."""
         b = self.boundary.set
+        self.centers.from_numpy(np.asarray([self.data.xipos[self.bid[i]] for i in self.dynamic], np.float32))
         for i in self.dynamic:
             s, c = self.ranges[i]
             R, t, center, u, w = self._motion(i)

@@ -22,6 +22,7 @@ import math
 import numpy as np
 import quadrants as qd
 
+from .. import backend
 from ..geometry.sampling import rotation_matrix
 
 vec3 = qd.types.vector(3, qd.f32)
@@ -195,12 +196,24 @@ class KinematicBodies:
         self.placements = list(placements or [])
         self.max_speed = 0.0
         self.dynamic = None                          # the dynamic bodies (boundary/dynamic.py), set by build
+        self._no_reaction = None                     # placeholders for reaction_args without dynamic bodies
         if boundary.n:
             b = boundary.set
             b.set_numpy("x0", b.numpy("x"))         # rest positions (the pose at t = 0 is the identity)
 
     def __bool__(self) -> bool:
         return bool(self.bodies) or self.dynamic is not None
+
+    def reaction_args(self) -> tuple:
+        """What a fluid-boundary pair kernel needs to give its reaction to the dynamic bodies: 1, every
+        sample's dynamic-body index (-1: none), the bodies' centres of mass and their fixed-point load sums
+        (dynamic.DynamicBodies); without dynamic bodies, 0 and placeholders the kernel never reads."""
+        if self.dynamic is not None:
+            return 1, self.dynamic.dyn, self.dynamic.centers, self.dynamic.loads
+        if self._no_reaction is None:
+            self._no_reaction = (backend.field(qd.i32, 1, self), backend.field(qd.f32, 1, self, dim=3),
+                                 backend.field(qd.i64, 6, self))
+        return (0, *self._no_reaction)
 
     def _pose(self, time: float):
         b = self.boundary.set

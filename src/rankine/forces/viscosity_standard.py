@@ -18,6 +18,13 @@ applied in m = ceil(nu dt lambda_max) explicit sub-steps of dt / m on a copy of 
 and the acceleration written is their net change over dt. Slow (physical) modes get the same
 viscosity as one step would give them; the particle-scale modes are damped instead of flipped.
 With m = 1 the result is the single explicit step, bit for bit.
+
+Dynamic bodies get the boundary term's reaction: each sample b of a dynamic body takes -m_i a_ib from every
+particle i it slows or drags (summed per body into a force and a torque, boundary/dynamic.py), so the fluid and
+the bodies exchange momentum through viscosity as they do through pressure [AIA+12].
+
+[AIA+12] N. Akinci, M. Ihmsen, G. Akinci, B. Solenthaler, M. Teschner, "Versatile rigid-fluid coupling for
+         incompressible SPH", ACM TOG 31(4), 2012.
 """
 from __future__ import annotations
 
@@ -25,6 +32,7 @@ import math
 
 import quadrants as qd
 
+from ..boundary.akinci2012 import add_body_load
 from ..kernels.cubic_spline import LAPLACIAN_EPS, laplacian_term
 from ..neighbors.grid import PairFactor, PairIndex
 from ..particles.container import FieldSpec
@@ -40,11 +48,14 @@ def substeps(nu: float, dt: float, r: float) -> int:
 
 
 @qd.kernel
-def _kernel_viscosity(n: qd.i32, x: qd.template(), v: qd.template(), vf: qd.template(), rho: qd.template(),
-                      nbr: PairIndex, off: qd.template(), fw: PairFactor, xb: qd.template(), vb: qd.template(),
-                      vol: qd.template(), nbrb: PairIndex, offb: qd.template(), fwb: PairFactor, h: qd.f32,
-                      rho0: qd.f32, nu: qd.f32, nu_b: qd.f32, a: qd.template()):
-    # vf: fluid volumes m / rho; fw, fwb: the lists' stored gradient factors, gradW_ij = fw x_ij
+def _kernel_viscosity(n: qd.i32, x: qd.template(), v: qd.template(), vf: qd.template(), m: qd.template(),
+                      rho: qd.template(), nbr: PairIndex, off: qd.template(), fw: PairFactor, xb: qd.template(),
+                      vb: qd.template(), vol: qd.template(), nbrb: PairIndex, offb: qd.template(), fwb: PairFactor,
+                      h: qd.f32, rho0: qd.f32, nu: qd.f32, nu_b: qd.f32, couple: qd.i32, dyn: qd.template(),
+                      center: qd.template(), loads: qd.template(), share: qd.f32, a: qd.template()):
+    # vf: fluid volumes m / rho; fw, fwb: the lists' stored gradient factors, gradW_ij = fw x_ij.
+    # couple: a dynamic body's sample b gets the opposite of the force m_i a_ib it puts on particle i
+    # [AIA+12], times share (1 / the sub-step count: the acceleration written is the sub-steps' mean)
     c = 2.0 * (DIM + 2.0)
     eps = LAPLACIAN_EPS * h * h
     for i in range(n):
@@ -60,7 +71,12 @@ def _kernel_viscosity(n: qd.i32, x: qd.template(), v: qd.template(), vf: qd.temp
             for k in range(offb[i][0], offb[i][1]):
                 b = nbrb[k]
                 d = xi - xb[b]
-                accb += laplacian_term(rho0 * vol[b] / rho[i] * fwb[k], vi - vb[b], d, eps)
+                ab = laplacian_term(rho0 * vol[b] / rho[i] * fwb[k], vi - vb[b], d, eps)
+                accb += ab
+                if couple != 0:
+                    body = dyn[b]
+                    if body >= 0:
+                        add_body_load(loads, body, (-share * m[i] * c * nu_b) * ab, xb[b], center[body])
         a[i] += c * (nu * acc + nu_b * accb)
 
 
@@ -101,16 +117,17 @@ class StandardViscosity(Stage):
         dt = sim.timestep.upper_bound(sim)
         m = substeps(self.nu + self.nu_b, dt, sim.r)
         if m == 1:
-            self._accelerate(sim, f["v"], f["a"])
+            self._accelerate(sim, f["v"], f["a"], 1.0)
             return
         w, a = f["v_viscous"], f["a_viscous"]
         _kernel_start(f.n, f["v"], w, a)
         for _ in range(m):
-            self._accelerate(sim, w, a)
+            self._accelerate(sim, w, a, 1.0 / m)
             _kernel_substep(f.n, w, a, dt / m)
         _kernel_net(f.n, w, f["v"], 1.0 / dt, f["a"])
 
-    def _accelerate(self, sim, v, a):
+    def _accelerate(self, sim, v, a, share):
         f, b, nb = sim.fluid, sim.boundary.set, sim.neighbors
-        _kernel_viscosity(f.n, f["x"], v, f["V"], f["rho"], nb.ff.nbr, nb.ff.span, nb.ff.fw, b["x"], b["v"],
-                          b["volume"], nb.fb.nbr, nb.fb.span, nb.fb.fw, sim.h, sim.rho0, self.nu, self.nu_b, a)
+        _kernel_viscosity(f.n, f["x"], v, f["V"], f["m"], f["rho"], nb.ff.nbr, nb.ff.span, nb.ff.fw, b["x"], b["v"],
+                          b["volume"], nb.fb.nbr, nb.fb.span, nb.fb.fw, sim.h, sim.rho0, self.nu, self.nu_b,
+                          *sim.bodies.reaction_args(), share, a)

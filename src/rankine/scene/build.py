@@ -378,11 +378,6 @@ def dynamic_bodies(loaded: LoadedScene, boundary, body_of, meshes, motions):
                              "fluid cannot move it (lower particleRadius or enlarge the body)")
     joints = [(block, k, j, body_index(scene, j.bodyID1), body_index(scene, j.bodyID2))
               for block, k, j in scene.joints()]
-    viscous = [f"Materials.{k}" for k, m in enumerate(scene.Materials) if m.viscosityBoundary > 0 or m.xsphBoundary > 0]
-    if viscous:
-        loaded.warnings.append(f"{', '.join(viscous)}: viscosityBoundary / xsphBoundary act on the fluid near the "
-                               "dynamic bodies, but only the pressure's reaction is given to the bodies (no viscous "
-                               "drag on them)")
     try:
         return DynamicBodies(loaded, boundary, body_of, meshes, motions, scene.Configuration.particleRadius, joints)
     except BodyModelError as exc:
