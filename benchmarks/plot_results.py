@@ -134,10 +134,9 @@ def bodies(results: Path) -> Path | None:
                 if k < len(paths):
                     ax.plot([p[0] for p in paths[k]], [p[c] for p in paths[k]], color=colour, ls=ls)
     axs[0].set(xlabel="t [s]", ylabel="x of the centre of mass [m]")
-    axs[1].set(xlabel="t [s]", ylabel="height y of the centre of mass [m]",
-               title=f"rankine (solid, {rk['n_fluid']:,} particles, Akinci boundaries) and SPlisHSPlasH 2.19 "
-                     "(dashed: volume maps, dotted: Akinci)")
-    axs[1].title.set_fontsize(9)
+    axs[1].set(xlabel="t [s]", ylabel="height y of the centre of mass [m]")
+    fig.suptitle(f"DamBreakWithObjects: rankine (solid, {rk['n_fluid']:,} particles, Akinci boundaries) and "
+                 "SPlisHSPlasH 2.19 (dashed: its volume maps; dotted: Akinci boundaries)", fontsize=9)
     return _finish(fig, axs, results, "bodies_dambreak", 3)
 
 
