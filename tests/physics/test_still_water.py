@@ -81,11 +81,7 @@ def test_tank_at_rest_stays_at_rest_at_the_scenes_own_5_ms_step(solver, data_dir
     # the exported pressure of this snapshot against rho g (H - y), more than 2h from walls and surface:
     # measured mean 1.004 (DFSPH, both solves' pressure) and 0.997 (IISPH), per particle 4.5 % and
     # 5.0 % RMS (the aim: 5 %; IISPH ends its density solve at the 100-iteration cap here, docs/validation.md)
-    x, p = sim.positions(), sim.fluid.numpy("p")
-    h, surface = 4 * R, x[:, 1].max() + R                    # the snapshot's free surface
-    inner = ((np.abs(x[:, 0]) < 0.2 - 2 * h) & (np.abs(x[:, 2]) < 0.12 - 2 * h) & (x[:, 1] > 2 * h)
-             & (x[:, 1] < surface - 2 * h))
-    ratio = p[inner] / (1000.0 * G * (surface - x[inner, 1]))
+    ratio, surface = _inner_pressure_ratio(sim)
     assert abs(ratio.mean() - 1.0) < 0.03, ratio.mean()
     assert math.sqrt(((ratio - 1.0) ** 2).mean()) < (0.05 if solver == "dfsph" else 0.055)
     # what sensors flush with the walls read: the floor carries the water's weight, rho g H at its centre (a
@@ -95,3 +91,36 @@ def test_tank_at_rest_stays_at_rest_at_the_scenes_own_5_ms_step(solver, data_dir
     side = sim.wall_pressure([[0.2, y, 0.0] for y in ys], [-1.0, 0.0, 0.0]) / (1000.0 * G * (surface - ys))
     assert abs(floor - 1.0) < 0.02, floor
     assert np.all(np.abs(side - 1.0) < 0.05), side
+
+
+def _inner_pressure_ratio(sim):
+    """p / rho g (H - y) of the particles more than 2h from the walls and the snapshot's free surface."""
+    x, p = sim.positions(), sim.fluid.numpy("p")
+    h, surface = 4 * R, x[:, 1].max() + R
+    inner = ((np.abs(x[:, 0]) < 0.2 - 2 * h) & (np.abs(x[:, 2]) < 0.12 - 2 * h) & (x[:, 1] > 2 * h)
+             & (x[:, 1] < surface - 2 * h))
+    return p[inner] / (1000.0 * G * (surface - x[inner, 1])), surface
+
+
+@pytest.mark.slow
+def test_dfsph_pressure_holds_from_step_to_step_at_2_ms_with_enough_minimum_iterations(data_dir):
+    """At a 2 ms step the density solve's tolerance (0.05 % of rho0) is looser than what one step of gravity
+    compresses an unsupported layer (eta d / (g dt^2) = 0.25, against 0.04 at 5 ms), so with SPlisHSPlasH's
+    minIterations 2 it stops with its warm start half drained and the pressure flickers (the floor read
+    0.28-3.68 rho g H over 60 steps, docs/validation.md). 20 minimum iterations let the Jacobi sweeps carry the
+    support through this 25-layer column every step: the floor must read the water's weight in every step."""
+    scene = tank("dfsph")
+    scene["Configuration"].update({"cflMaxTimeStepSize": 0.002, "minIterations": 20})
+    sim = rankine.build(rankine.load_scene(scene, base_dir=data_dir / "scenes"))
+    floor = []
+    while sim.t < 1.5:
+        sim.step()
+        if sim.t > 1.38:
+            floor.append(sim.wall_pressure([[0.0, 0.0, 0.0]], [0.0, 1.0, 0.0])[0])
+    ratio, surface = _inner_pressure_ratio(sim)
+    floor = np.array(floor) / (1000.0 * G * surface)
+    assert sim.dt == pytest.approx(0.002) and len(floor) >= 55
+    assert np.all(np.abs(floor - 1.0) < 0.02), (floor.min(), floor.max())
+    assert abs(ratio.mean() - 1.0) < 0.03, ratio.mean()
+    # per particle: measured 5.0 % RMS (5.5 % at 3 s, 6.4 % at 1 s; 4.5 % at 5 ms): the particles' layering
+    assert math.sqrt(((ratio - 1.0) ** 2).mean()) < 0.055
