@@ -2,6 +2,7 @@
 
     python -m benchmarks still-water [--until 3.0] [--solvers dfsph,iisph] [--skip-splishsplash]
     python -m benchmarks still-water --dam-break [--until 8.0] [--solvers dfsph,iisph] [--radius 0.01]
+    python -m benchmarks still-water --pressure [--cap 0.002] [--until 1.5]
 
 The tank a new user builds from SPlisHSPlasH's examples: 0.38 x 0.5 x 0.22 m of water a radius short of the
 side walls of a 0.4 x 0.8 x 0.24 m box (UnitBox.obj, a wall), r = 0.01 m, standard viscosity 0.01 m^2/s,
@@ -29,6 +30,14 @@ water it would take minutes to decay, so the water cannot be at rest. What is me
   eta (the top of the particles in each 2h x 2h column), mean and RMS of the ratio.
 
 Writes benchmarks/results/dam_break_calm.json.
+
+``--pressure`` runs rankine alone on the same tank with the CFL step capped at ``--cap`` (2 ms) and asks whether the
+pressure holds from step to step, for DFSPH at minIterations 2 (SPlisHSPlasH's default), 5, 10 and 20, DFSPH at
+maxError 0.01 %, and IISPH at its defaults. For each: the pressure a sensor flush with the floor's centre reads
+(Simulation.wall_pressure) over rho g H in each of the last PRESSURE_STEPS steps, the snapshot's exported pressure
+over rho g (H - y) of the particles more than 2 h from the walls and the free surface (mean and RMS), the density
+solve's iterations over those steps and the rms speed over sqrt(g H). Writes
+benchmarks/results/still_water_pressure.json.
 """
 from __future__ import annotations
 
@@ -180,6 +189,59 @@ def run_dam_break(solver: str, radius: float, until: float) -> dict:
     return {"solver": solver, "n": sim.fluid.n, "radius": radius, "rows": rows, "wall_s": time.perf_counter() - t0}
 
 
+PRESSURE_STEPS = 60
+PRESSURE_VARIANTS = [("dfsph", {"minIterations": 2}), ("dfsph", {"minIterations": 5}), ("dfsph", {"minIterations": 10}),
+                     ("dfsph", {"minIterations": 20}), ("dfsph", {"maxError": 0.01}), ("iisph", {})]
+
+
+def run_pressure(path: Path, solver: str, settings: dict, cap: float, until: float) -> dict:
+    import numpy as np
+
+    import rankine
+    data = json.loads(path.read_text())
+    data["Configuration"]["cflMaxTimeStepSize"] = cap
+    data["Configuration"][solver.upper()].update(settings)
+    path.write_text(json.dumps(data, indent=1))
+    sim = rankine.build(str(path))
+    floor, its = [], []
+    while sim.t < until - 1e-9:
+        st = sim.step()
+        floor.append(float(sim.wall_pressure([[0.0, 0.0, 0.0]], [0.0, 1.0, 0.0])[0]))
+        its.append(st["pressure_iterations"])
+        floor, its = floor[-PRESSURE_STEPS:], its[-PRESSURE_STEPS:]
+    x, p, v = sim.positions(), sim.fluid.numpy("p"), sim.velocities()
+    h, surface = 4 * R, float(x[:, 1].max() + R)
+    inner = ((np.abs(x[:, 0]) < 0.2 - 2 * h) & (np.abs(x[:, 2]) < 0.12 - 2 * h) & (x[:, 1] > 2 * h)
+             & (x[:, 1] < surface - 2 * h))
+    ratio = p[inner] / (1000.0 * G * (surface - x[inner, 1]))
+    fl = np.array(floor) / (1000.0 * G * surface)
+    return {"solver": solver, "settings": settings, "dt": sim.dt, "floor_min": float(fl.min()),
+            "floor_max": float(fl.max()), "floor_mean": float(fl.mean()), "p_mean": float(ratio.mean()),
+            "p_rms": float(np.sqrt(((ratio - 1.0) ** 2).mean())), "its_min": min(its), "its_max": max(its),
+            "its_mean": sum(its) / len(its), "rms": float(np.sqrt((v ** 2).sum(1).mean()) / math.sqrt(G * surface))}
+
+
+def main_pressure(a) -> int:
+    tmp = Path(tempfile.mkdtemp(prefix="rk_still_scene_"))
+    shutil.copy(BOX, tmp / "UnitBox.obj")
+    results = []
+    for solver, settings in PRESSURE_VARIANTS:
+        path = tmp / f"tank_{solver}.json"
+        path.write_text(json.dumps(scene(solver), indent=1))
+        results.append(run_pressure(path, solver, settings, a.cap, a.until))
+    print(f"still water, r = {R} m, CFL capped at {a.cap * 1e3:g} ms, at t = {a.until:g} s (floor and iterations over "
+          f"the last {PRESSURE_STEPS} steps):")
+    print("| solver | settings | floor / rho g H: min-max | p / rho g (H - y): mean, RMS | iterations: min-max, mean "
+          "| rms speed / sqrt(g H) |")
+    print("|---|---|---|---|---|---|")
+    for r in results:
+        print(f"| {r['solver'].upper()} | {json.dumps(r['settings'])} | {r['floor_min']:.2f}-{r['floor_max']:.2f} | "
+              f"{r['p_mean']:.3f}, {100 * r['p_rms']:.1f} % | {r['its_min']}-{r['its_max']}, {r['its_mean']:.1f} | "
+              f"{r['rms']:.4f} |")
+    save("still_water_pressure", vars(a), results)
+    return 0
+
+
 def main_dam_break(a) -> int:
     results = [run_dam_break(s, a.radius, a.until) for s in a.solvers.split(",")]
     print(f"built-in dam_break, r = {a.radius} m, from 2 s to {a.until:g} s every 0.25 s (rms speeds over sqrt(g H)):")
@@ -202,7 +264,13 @@ def main(argv=None):
     ap.add_argument("--skip-splishsplash", action="store_true")
     ap.add_argument("--dam-break", action="store_true", help="the built-in dam break's stillness after it settles")
     ap.add_argument("--radius", type=float, default=0.01, help="--dam-break: particle radius [m]")
+    ap.add_argument("--pressure", action="store_true", help="whether the pressure holds from step to step at --cap")
+    ap.add_argument("--cap", type=float, default=0.002, help="--pressure: the CFL step's cap [s]")
     a = ap.parse_args(argv)
+    if a.pressure:
+        if a.until == 3.0:
+            a.until = 1.5
+        return main_pressure(a)
     if a.dam_break:
         if a.until == 3.0:
             a.until = 8.0

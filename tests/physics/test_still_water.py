@@ -107,7 +107,7 @@ def test_dfsph_pressure_holds_from_step_to_step_at_2_ms_with_enough_minimum_iter
     """At a 2 ms step the density solve's tolerance (0.05 % of rho0) is looser than what one step of gravity
     compresses an unsupported layer (eta d / (g dt^2) = 0.25, against 0.04 at 5 ms), so with SPlisHSPlasH's
     minIterations 2 it stops with its warm start half drained and the pressure flickers (the floor read
-    0.28-3.68 rho g H over 60 steps, docs/validation.md). 20 minimum iterations let the Jacobi sweeps carry the
+    0.28-3.69 rho g H over 60 steps, docs/validation.md). 20 minimum iterations let the Jacobi sweeps carry the
     support through this 25-layer column every step: the floor must read the water's weight in every step."""
     scene = tank("dfsph")
     scene["Configuration"].update({"cflMaxTimeStepSize": 0.002, "minIterations": 20})
