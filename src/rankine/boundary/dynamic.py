@@ -178,9 +178,8 @@ class DynamicBodies:
             dyn[s:s + c] = k
         self.dyn = backend.field(qd.i32, boundary.n, self)
         self.dyn.from_numpy(dyn)
-        self.centers = backend.field(qd.f32, nd, self, dim=3)
+        self.centers = backend.field(qd.f32, nd, self, dim=3)     # centres of mass, set by place()
         self.loads = backend.field(qd.i64, 6 * nd, self)          # the step's loads, fixed point (LOAD_SCALE)
-        self.centers.from_numpy(np.asarray([d.xipos[self.bid[i]] for i in self.dynamic], np.float32))
         self.last_loads = np.zeros((nd, 6))                        # the last step's loads [N, N m] (stats, tests)
         self.ms = {"loads": 0.0, "mujoco": 0.0, "place": 0.0}    # the last step's timings (benchmarks)
 
@@ -402,7 +401,8 @@ class DynamicBodies:
         self.ms = {"loads": (t1 - t0) * 1e3, "mujoco": (t2 - t1) * 1e3, "place": (time.perf_counter() - t2) * 1e3}
 
     def place(self):
-        """Put every dynamic body's samples at its pose, with its rigid velocity."""
+        """Put every dynamic body's samples at its pose, with its rigid velocity, and note its centre of mass (the
+        loads of the next step are summed about it)."""
         b = self.boundary.set
         self.centers.from_numpy(np.asarray([self.data.xipos[self.bid[i]] for i in self.dynamic], np.float32))
         for i in self.dynamic:
